@@ -1,0 +1,21 @@
+//! # dynmesh-engine
+//!
+//! The only crate that knows about configs, scenes and runs. It reads the
+//! spec's YAML (`Data`, `Basic_Geometry`, …, and the per-scene `--batch`
+//! form), finds the scenes and their frames, runs the requested pipelines
+//! frame-parallel and writes the spec's result tree. The CLI (`dynmesh run`)
+//! and the daemon (`dynmeshd`) both drive it, so they write the same files.
+//!
+//! It never prints: it reports through a [`Sink`] and stops at the next frame
+//! boundary when its [`CancelToken`] is cancelled.
+
+mod basic_geometry;
+pub mod config;
+pub mod pipeline;
+pub mod progress;
+pub mod scenes;
+
+pub use config::{BasicGeometryParams, ConfigError, RunConfig, SceneParams};
+pub use pipeline::{EngineError, RunSummary, SceneOutcome, run};
+pub use basic_geometry::{CSV_NAME as BASIC_GEOMETRY_CSV, PLOT_NAME as BASIC_GEOMETRY_PLOT, STAGE as BASIC_GEOMETRY};
+pub use progress::{CancelToken, CollectingSink, Event, LogLevel, NullSink, Sink};
