@@ -1,0 +1,437 @@
+"""The dynmesh client: talks to the daemon ``dynmeshd`` over gRPC
+(service ``dynmesh.v1.Sessions``)."""
+
+from __future__ import annotations
+
+import os
+import posixpath
+import tempfile
+import time
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any, Optional, Union
+
+import grpc
+
+from . import _yaml
+from .errors import DynmeshError, SessionFailedError
+from .events import FINAL_STATES, Event, StateEvent, from_proto, state_name
+from .tables import parse_csv
+from .v1 import sessions_pb2 as pb
+from .v1 import sessions_pb2_grpc as pb_grpc
+
+#: Address used when neither the argument nor DYNMESH_ADDR gives one.
+DEFAULT_ADDR = "127.0.0.1:50051"
+
+#: The CSV file of each table (the spec's result tree).
+TABLE_FILES = {"Basic_Geometry": "features_computed.csv"}
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+def _abs(p: PathLike) -> str:
+    return os.path.abspath(os.fspath(p))
+
+
+def build_config(
+    path_str: PathLike,
+    *,
+    compute_basicGeo: bool = True,
+    metrics: Union[str, Sequence[str]] = "all",
+    plot_basicGeo: bool = True,
+    **sections: Mapping[str, Any],
+) -> str:
+    """The YAML config text of ``Client.run_pipeline`` (the spec's format):
+    ``Data.path_str`` is the absolute ``path_str``, a ``Basic_Geometry``
+    section from the keywords, and one section per extra keyword (a dict)."""
+    if isinstance(metrics, str):
+        metrics_value: Any = metrics
+    else:
+        metrics_value = [str(m) for m in metrics]
+    doc: dict[str, Any] = {
+        "Data": {"path_str": _abs(path_str)},
+        "Basic_Geometry": {
+            "compute_basicGeo": bool(compute_basicGeo),
+            "plot_basicGeo": bool(plot_basicGeo),
+            "metrics": metrics_value,
+        },
+    }
+    for name, section in sections.items():
+        if not isinstance(section, Mapping):
+            raise TypeError(
+                f"run_pipeline: keyword {name!r} must be a config section given as a dict "
+                f"(e.g. {name}={{...}}), got {type(section).__name__}"
+            )
+        if name in doc:
+            raise TypeError(f"run_pipeline: section {name!r} is built from the keywords")
+        doc[name] = dict(section)
+    return _yaml.dump(doc)
+
+
+class Client:
+    """A connection to a dynmesh daemon.
+
+    ``addr`` is ``host:port``; without it ``$DYNMESH_ADDR``, else
+    ``127.0.0.1:50051``. ``timeout`` (seconds) bounds each unary call;
+    ``token`` is sent as a bearer token when given. Use it as a context
+    manager or call ``close()``.
+    """
+
+    def __init__(
+        self,
+        addr: Optional[str] = None,
+        *,
+        timeout: Optional[float] = 30.0,
+        token: Optional[str] = None,
+        options: Optional[Sequence[tuple[str, Any]]] = None,
+    ):
+        self.addr = addr or os.environ.get("DYNMESH_ADDR") or DEFAULT_ADDR
+        self.timeout = timeout
+        self._metadata: tuple[tuple[str, str], ...] = (
+            (("authorization", f"Bearer {token}"),) if token else ()
+        )
+        opts = [
+            ("grpc.max_receive_message_length", 16 * 1024 * 1024),
+            *(options or ()),
+        ]
+        self._channel = grpc.insecure_channel(self.addr, options=opts)
+        self._stub = pb_grpc.SessionsStub(self._channel)
+
+    # -- plumbing ---------------------------------------------------------
+
+    def close(self) -> None:
+        self._channel.close()
+
+    def __enter__(self) -> "Client":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"Client({self.addr!r})"
+
+    def _unary(self, method: str, request: Any, timeout: Optional[float] = None) -> Any:
+        fn = getattr(self._stub, method)
+        try:
+            return fn(
+                request,
+                timeout=timeout if timeout is not None else self.timeout,
+                metadata=self._metadata or None,
+            )
+        except grpc.RpcError as e:
+            raise DynmeshError.from_rpc_error(e) from None
+
+    def _stream(self, method: str, request: Any, timeout: Optional[float] = None) -> Iterator[Any]:
+        fn = getattr(self._stub, method)
+        call = fn(request, timeout=timeout, metadata=self._metadata or None)
+        try:
+            yield from call
+        except grpc.RpcError as e:
+            raise DynmeshError.from_rpc_error(e) from None
+        finally:
+            call.cancel()
+
+    # -- sessions ---------------------------------------------------------
+
+    def run_pipeline(
+        self,
+        path_str: PathLike,
+        compute_basicGeo: bool = True,
+        metrics: Union[str, Sequence[str]] = "all",
+        plot_basicGeo: bool = True,
+        out_dir: Optional[PathLike] = None,
+        batch: bool = False,
+        label: Optional[str] = None,
+        request_id: Optional[str] = None,
+        **sections: Mapping[str, Any],
+    ) -> "Session":
+        """Starts an analysis session, as the spec's ``run_pipeline``.
+
+        ``path_str`` is the folder of the scenes (sent as an absolute path);
+        ``metrics`` is ``'all'`` or a list of metric names; any other spec
+        section can be passed as a dict keyword (``Functional_Map={...}``),
+        which the daemon accepts or rejects. ``out_dir`` defaults to the
+        spec's ``Results/`` beside ``path_str``. Relative paths resolve
+        against the current directory. Returns at once; use
+        ``Session.wait()`` or ``Session.watch()``.
+        """
+        yaml_text = build_config(
+            path_str,
+            compute_basicGeo=compute_basicGeo,
+            metrics=metrics,
+            plot_basicGeo=plot_basicGeo,
+            **sections,
+        )
+        req = pb.CreateAnalysisRequest(
+            config_yaml=yaml_text,
+            base_dir=os.getcwd(),
+            batch=batch,
+            out_dir=_abs(out_dir) if out_dir is not None else "",
+            label=label or "",
+            request_id=request_id or "",
+        )
+        return Session(self, self._unary("CreateAnalysis", req))
+
+    def submit_config(
+        self,
+        config_path: PathLike,
+        batch: bool = False,
+        out_dir: Optional[PathLike] = None,
+        label: Optional[str] = None,
+        request_id: Optional[str] = None,
+    ) -> "Session":
+        """Starts an analysis session from a YAML config file on the daemon's
+        machine (sent as an absolute path), as ``dynmesh run --config``."""
+        req = pb.CreateAnalysisRequest(
+            config_path=_abs(config_path),
+            batch=batch,
+            out_dir=_abs(out_dir) if out_dir is not None else "",
+            label=label or "",
+            request_id=request_id or "",
+        )
+        return Session(self, self._unary("CreateAnalysis", req))
+
+    def submit_yaml(
+        self,
+        config_yaml: str,
+        base_dir: Optional[PathLike] = None,
+        batch: bool = False,
+        out_dir: Optional[PathLike] = None,
+        label: Optional[str] = None,
+        request_id: Optional[str] = None,
+    ) -> "Session":
+        """Starts an analysis session from YAML text; relative paths in it
+        resolve against ``base_dir`` (default: the current directory)."""
+        req = pb.CreateAnalysisRequest(
+            config_yaml=config_yaml,
+            base_dir=_abs(base_dir) if base_dir is not None else os.getcwd(),
+            batch=batch,
+            out_dir=_abs(out_dir) if out_dir is not None else "",
+            label=label or "",
+            request_id=request_id or "",
+        )
+        return Session(self, self._unary("CreateAnalysis", req))
+
+    def sessions(self) -> list["Session"]:
+        """All sessions of the daemon, newest first."""
+        resp = self._unary("List", pb.ListSessionsRequest())
+        return [Session(self, s) for s in resp.sessions]
+
+    def session(self, id: str) -> "Session":
+        """One session; ``DynmeshError`` with ``NOT_FOUND`` if unknown."""
+        return Session(self, self._unary("Get", pb.GetSessionRequest(id=id)))
+
+
+class Session:
+    """A session of the daemon. ``state``, ``info()`` and friends reflect the
+    last answer of the daemon; ``refresh()`` asks again (``watch()`` and
+    ``wait()`` keep it current)."""
+
+    def __init__(self, client: Client, info: pb.Session):
+        self._client = client
+        self._info = info
+
+    def __repr__(self) -> str:
+        return f"Session({self.id!r}, state={self.state!r})"
+
+    @property
+    def id(self) -> str:
+        return self._info.id
+
+    @property
+    def state(self) -> str:
+        """'QUEUED', 'RUNNING', 'COMPLETED', 'FAILED', 'CANCELLED' or 'INTERRUPTED'."""
+        return state_name(self._info.state)
+
+    @property
+    def done(self) -> bool:
+        """Whether the session has ended (as of the last answer)."""
+        return self.state in FINAL_STATES
+
+    @property
+    def error(self) -> str:
+        return self._info.error
+
+    @property
+    def out_dir(self) -> str:
+        """Absolute output root on the daemon's machine."""
+        return self._info.out_dir
+
+    def info(self, refresh: bool = False) -> pb.Session:
+        """The ``dynmesh.v1.Session`` message."""
+        if refresh:
+            self.refresh()
+        return self._info
+
+    def refresh(self) -> "Session":
+        self._info = self._client._unary("Get", pb.GetSessionRequest(id=self.id))
+        return self
+
+    def cancel(self) -> "Session":
+        """Asks the session to stop after the current frame (it ends as
+        CANCELLED). ``DynmeshError`` with ``FAILED_PRECONDITION`` if it has
+        already ended."""
+        self._info = self._client._unary("Cancel", pb.CancelRequest(id=self.id))
+        return self
+
+    # -- events -----------------------------------------------------------
+
+    def watch(self, from_seq: int = 0, timeout: Optional[float] = None) -> Iterator[Event]:
+        """The session's events from ``from_seq`` (0: all), replayed and then
+        live; the iteration ends after the final state change. ``timeout``
+        bounds the whole stream (``DynmeshError`` DEADLINE_EXCEEDED)."""
+        req = pb.WatchRequest(id=self.id, from_seq=from_seq)
+        for raw in self._client._stream("Watch", req, timeout=timeout):
+            ev = from_proto(raw)
+            if isinstance(ev, StateEvent):
+                name = f"SESSION_STATE_{ev.state}"
+                if name in pb.SessionState.keys():
+                    self._info.state = pb.SessionState.Value(name)
+            yield ev
+
+    def wait(self, timeout: Optional[float] = None, raise_on_failure: bool = True) -> str:
+        """Blocks until the session ends and returns its final state
+        ('COMPLETED', 'CANCELLED', 'INTERRUPTED' or 'FAILED').
+
+        With ``raise_on_failure`` (the default) a FAILED session raises
+        ``SessionFailedError`` carrying the session's error text instead.
+        ``TimeoutError`` when ``timeout`` seconds pass first.
+        """
+        deadline = None if timeout is None else time.monotonic() + timeout
+        last_seq = 0
+        while True:
+            self.refresh()
+            if self.done:
+                break
+            remaining = None if deadline is None else deadline - time.monotonic()
+            if remaining is not None and remaining <= 0:
+                raise TimeoutError(f"session {self.id} still {self.state} after {timeout} s")
+            seen = last_seq
+            try:
+                for ev in self.watch(from_seq=last_seq + 1, timeout=remaining):
+                    last_seq = max(last_seq, ev.seq)
+                if last_seq == seen:
+                    time.sleep(0.2)  # the stream ended without news: poll gently
+            except DynmeshError as e:
+                if e.code == "DEADLINE_EXCEEDED":
+                    raise TimeoutError(
+                        f"session {self.id} still {self.state} after {timeout} s"
+                    ) from None
+                if e.code != "UNAVAILABLE":
+                    raise
+                time.sleep(0.5)  # the daemon restarts: ask again
+        if self.state == "FAILED" and raise_on_failure:
+            raise SessionFailedError(self.id, self.error or "(no error text)")
+        return self.state
+
+    # -- artifacts --------------------------------------------------------
+
+    def artifacts(self, refresh: bool = True) -> list[str]:
+        """Relative paths of the result files written so far."""
+        if refresh:
+            self.refresh()
+        return [a.path for a in self._info.artifacts]
+
+    def artifact_infos(self, refresh: bool = True) -> list[pb.Artifact]:
+        """The ``Artifact`` messages (path, size_bytes, scene, kind)."""
+        if refresh:
+            self.refresh()
+        return list(self._info.artifacts)
+
+    def fetch_bytes(self, path: str) -> bytes:
+        """The content of one result file (``path`` as in ``artifacts()``)."""
+        buf = bytearray()
+        total = None
+        req = pb.FetchArtifactRequest(id=self.id, path=path)
+        for chunk in self._client._stream("FetchArtifact", req):
+            if chunk.offset != len(buf):
+                raise DynmeshError(
+                    "DATA_LOSS", f"{path}: chunk at offset {chunk.offset}, expected {len(buf)}"
+                )
+            buf.extend(chunk.data)
+            total = chunk.total_size
+        if total is not None and total != len(buf):
+            raise DynmeshError("DATA_LOSS", f"{path}: got {len(buf)} of {total} bytes")
+        return bytes(buf)
+
+    def fetch(self, path: str, dest: Optional[PathLike] = None) -> Path:
+        """Downloads one result file. ``dest`` is a file path, or an existing
+        directory (the file keeps its name), or None (the current directory).
+        Returns the written path."""
+        data = self.fetch_bytes(path)
+        name = posixpath.basename(path)
+        target = Path(dest) if dest is not None else Path.cwd() / name
+        if target.is_dir():
+            target = target / name
+        _write_atomic(target, data)
+        return target
+
+    def fetch_all(self, out_dir: PathLike) -> list[Path]:
+        """Downloads every result file into ``out_dir``, keeping the relative
+        layout (``scene1/Basic_Geometry/features_computed.csv``, ...)."""
+        root = Path(out_dir)
+        written = []
+        for rel in self.artifacts():
+            parts = [p for p in rel.split("/") if p not in ("", ".")]
+            if not parts or ".." in parts or rel.startswith("/"):
+                raise DynmeshError("INVALID_ARGUMENT", f"unsafe artifact path {rel!r}")
+            target = root.joinpath(*parts)
+            _write_atomic(target, self.fetch_bytes(rel))
+            written.append(target)
+        return written
+
+    def result_table(self, table: str = "Basic_Geometry", scene: Optional[str] = None) -> Any:
+        """A result table of the session, from its CSV file (for
+        ``Basic_Geometry``: ``<scene>/Basic_Geometry/features_computed.csv``)
+        as a pandas DataFrame when pandas is importable, else a list of dicts.
+
+        With ``scene=None`` and one scene, that scene's table; with several
+        scenes a dict ``{scene: table}``. ``KeyError`` when there is none.
+        """
+        found = self._table_files(table)
+        if scene is not None:
+            if scene not in found:
+                raise KeyError(
+                    f"session {self.id}: no {table} table for scene {scene!r} "
+                    f"(scenes with one: {sorted(found)})"
+                )
+            return parse_csv(self.fetch_bytes(found[scene]))
+        if not found:
+            raise KeyError(
+                f"session {self.id}: no {table} table among its artifacts "
+                f"({len(self._info.artifacts)} files, state {self.state})"
+            )
+        if len(found) == 1:
+            (path,) = found.values()
+            return parse_csv(self.fetch_bytes(path))
+        return {s: parse_csv(self.fetch_bytes(p)) for s, p in sorted(found.items())}
+
+    def _table_files(self, table: str) -> dict[str, str]:
+        """{scene: artifact path} of the table's CSV."""
+        wanted = TABLE_FILES.get(table)
+        found: dict[str, str] = {}
+        for a in self.artifact_infos():
+            parts = a.path.split("/")
+            if len(parts) < 2 or not a.path.endswith(".csv") or parts[-2] != table:
+                continue
+            if wanted is not None and parts[-1] != wanted:
+                continue
+            scene = a.scene or (parts[-3] if len(parts) >= 3 else "")
+            found.setdefault(scene, a.path)
+        return found
+
+
+def _write_atomic(target: Path, data: bytes) -> None:
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".part")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, target)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
