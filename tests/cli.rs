@@ -1,0 +1,162 @@
+//! End-to-end tests of the local CLI: `dynmesh run --config` and
+//! `dynmesh convert`, run as the built binary on temporary copies of the
+//! bundled camel frames. The binaries are built by `cargo build --bins`
+//! (the test command does it first).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// `target/<profile>/` of this test executable.
+fn bin_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    exe.parent().and_then(|d| d.parent()).expect("target/<profile>/deps").to_path_buf()
+}
+
+fn dynmesh() -> Command {
+    let bin = bin_dir().join("dynmesh");
+    assert!(bin.exists(), "{} is missing: run `cargo build --bins` first (scripts/test.sh does)", bin.display());
+    Command::new(bin)
+}
+
+fn camel(i: usize) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../examples/Mesh_models/scene1/model_{i}.obj"))
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A data tree `<tmp>/Mesh_models/<scene>/` with the given camel frames under the given names.
+fn tree(scenes: &[(&str, &[(usize, &str)])]) -> tempfile::TempDir {
+    let d = tempfile::tempdir().unwrap();
+    for (scene, frames) in scenes {
+        let dir = d.path().join("Mesh_models").join(scene);
+        std::fs::create_dir_all(&dir).unwrap();
+        for (i, name) in *frames {
+            std::fs::copy(camel(*i), dir.join(name)).unwrap();
+        }
+    }
+    d
+}
+
+const CONFIG: &str = "Data:\n  path_str: './Mesh_models'\n\nBasic_Geometry:\n  compute_basicGeo: True\n  plot_basicGeo: True\n  metrics: 'all'\n";
+
+const ALL_COLUMNS: &str = "frame,n_vertices,n_faces,area,volume,is_watertight,sphericity,convexity,cm_x,cm_y,cm_z,cm_displacement,\
+mean_gaussian_curvature,mean_abs_gaussian_curvature,total_abs_gaussian_curvature,gaussian_curvature_std,\
+mean_mean_curvature,mean_abs_mean_curvature,willmore_energy,euler_number,genus,n_boundary_edges,n_components,\
+bbox_dx,bbox_dy,bbox_dz,bbox_diagonal,elongation,flatness,surface_to_volume,radius_of_gyration";
+
+fn read_csv(path: &Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    text.lines().map(|l| l.split(',').map(str::to_string).collect()).collect()
+}
+
+fn count_prefix(path: &Path, prefix: &str) -> usize {
+    std::fs::read_to_string(path).unwrap().lines().filter(|l| l.starts_with(prefix)).count()
+}
+
+#[test]
+fn run_writes_the_spec_table_and_plot_in_natural_frame_order() {
+    let d = tree(&[("scene1", &[(2, "model_2.obj"), (5, "model_10.obj"), (0, "model_1.obj")])]);
+    std::fs::write(d.path().join("config.yaml"), CONFIG).unwrap();
+    let o = dynmesh().arg("run").arg("--config").arg(d.path().join("config.yaml")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let dir = d.path().join("Results/scene1/Basic_Geometry");
+    let rows = read_csv(&dir.join("features_computed.csv"));
+    assert_eq!(rows[0].join(","), ALL_COLUMNS);
+    let frames: Vec<&str> = rows[1..].iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(frames, ["model_1.obj", "model_2.obj", "model_10.obj"]);
+    // n_vertices / n_faces are the files' own counts (nothing welded or dropped).
+    for (row, src) in rows[1..].iter().zip([0, 2, 5]) {
+        assert_eq!(row[1].parse::<usize>().unwrap(), count_prefix(&camel(src), "v "));
+        assert_eq!(row[2].parse::<usize>().unwrap(), count_prefix(&camel(src), "f "));
+    }
+    // Frames 2 and 5 of the camel are closed manifolds of genus 0; frame 0 is not.
+    let col = |name: &str| rows[0].iter().position(|c| c == name).unwrap();
+    assert_eq!(rows[1][col("is_watertight")], "False");
+    assert_eq!(rows[1][col("genus")].to_lowercase(), "nan");
+    for r in &rows[2..] {
+        assert_eq!(r[col("is_watertight")], "True");
+        assert_eq!(r[col("genus")].parse::<f64>().unwrap(), 0.0);
+        assert_eq!(r[col("euler_number")], "2");
+    }
+    assert_eq!(rows[1][col("cm_displacement")].parse::<f64>().unwrap(), 0.0);
+    assert!(rows[2][col("cm_displacement")].parse::<f64>().unwrap() > 0.0);
+    let png = std::fs::read(dir.join("mesh_evolution_summary.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn a_bad_frame_fails_its_scene_but_keeps_every_other_result() {
+    let d = tree(&[("scene1", &[(0, "model_0.obj"), (1, "model_1.obj")]), ("scene2", &[(3, "model_0.obj"), (4, "model_2.obj")])]);
+    std::fs::write(d.path().join("Mesh_models/scene2/model_1.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n").unwrap();
+    std::fs::write(d.path().join("config.yaml"), CONFIG).unwrap();
+    let o = dynmesh().args(["run", "--config"]).arg(d.path().join("config.yaml")).output().unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("model_1.obj:4"), "the error names the file and line: {err}");
+    let good = read_csv(&d.path().join("Results/scene1/Basic_Geometry/features_computed.csv"));
+    assert_eq!(good.len(), 3);
+    let partial = read_csv(&d.path().join("Results/scene2/Basic_Geometry/features_computed.csv"));
+    let frames: Vec<&str> = partial[1..].iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(frames, ["model_0.obj", "model_2.obj"]);
+    // The frame after the missing one has no predecessor to move from.
+    let c = partial[0].iter().position(|c| c == "cm_displacement").unwrap();
+    assert_eq!(partial[2][c].to_lowercase(), "nan");
+}
+
+#[test]
+fn config_errors_name_the_key_and_exit_non_zero() {
+    let d = tree(&[("scene1", &[(0, "model_0.obj")])]);
+    for (yaml, needle) in [
+        ("Data: {path_str: './Mesh_models'}\nBasic_Geometry: {compute_basicGeo: True, metrics: ['area', 'volumes']}\n", "Basic_Geometry.metrics[1]"),
+        ("Data: {path_str: './Mesh_models'}\nBasic_Geometry: {compute_basicGeo: maybe}\n", "Basic_Geometry.compute_basicGeo"),
+        ("Data: {path_str: './nowhere'}\n", "Data.path_str"),
+        ("Data: {path_str: './Mesh_models'}\nFunctional_Map: {matrix_tranformation: True}\n", "not implemented yet"),
+    ] {
+        std::fs::write(d.path().join("bad.yaml"), yaml).unwrap();
+        let o = dynmesh().args(["run", "--config"]).arg(d.path().join("bad.yaml")).output().unwrap();
+        assert!(!o.status.success());
+        assert!(stderr(&o).contains(needle), "{needle}: {}", stderr(&o));
+    }
+    assert!(!d.path().join("Results").exists(), "nothing is written for a bad config");
+}
+
+#[test]
+fn out_flag_and_metric_subset_and_batch_form() {
+    let d = tree(&[("scene1", &[(0, "model_0.obj"), (1, "model_1.obj")]), ("scene2", &[(2, "model_0.obj")])]);
+    let batch = "Data:\n  path_str: './Mesh_models'\nscene1:\n  Basic_Geometry:\n    compute_basicGeo: True\n    metrics: ['volume', 'n_faces']\nscene2:\n  Basic_Geometry:\n    compute_basicGeo: True\n    plot_basicGeo: True\n    metrics: ['topology']\n";
+    std::fs::write(d.path().join("batch.yaml"), batch).unwrap();
+    let out = d.path().join("elsewhere");
+    let o = dynmesh().args(["run", "--batch", "--config"]).arg(d.path().join("batch.yaml")).arg("--out").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s1 = read_csv(&out.join("scene1/Basic_Geometry/features_computed.csv"));
+    assert_eq!(s1[0], ["frame", "n_faces", "volume", "is_watertight"]);
+    assert!(!out.join("scene1/Basic_Geometry/mesh_evolution_summary.png").exists());
+    let s2 = read_csv(&out.join("scene2/Basic_Geometry/features_computed.csv"));
+    assert_eq!(s2[0], ["frame", "euler_number", "genus", "n_boundary_edges", "n_components"]);
+    assert!(out.join("scene2/Basic_Geometry/mesh_evolution_summary.png").exists());
+}
+
+#[test]
+fn convert_turns_mat_meshes_into_obj_and_image_stacks_into_tiff() {
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../core/meshio/tests/fixtures");
+    let d = tempfile::tempdir().unwrap();
+    let src = d.path().join("mats");
+    std::fs::create_dir_all(&src).unwrap();
+    for f in ["v73_surface_gzip.mat", "v5_surface.mat", "image_u8_v5.mat"] {
+        std::fs::copy(fixtures.join(f), src.join(f)).unwrap();
+    }
+    std::fs::write(src.join("broken.mat"), b"MATLAB 5.0 MAT-file, but nothing after").unwrap();
+    let out = d.path().join("converted");
+    let o = dynmesh().arg("convert").arg(&src).arg("--out").arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(1), "a broken file makes the exit non-zero: {}", stderr(&o));
+    assert!(stderr(&o).contains("broken.mat"), "{}", stderr(&o));
+    for f in ["v73_surface_gzip.obj", "v5_surface.obj", "image_u8_v5.tiff"] {
+        assert!(out.join(f).exists(), "{f} missing: {}", stderr(&o));
+    }
+    // The converted mesh reads back with the same connectivity as the .mat.
+    let from_mat = dynmesh_meshio::read_mesh(&src.join("v73_surface_gzip.mat")).unwrap();
+    let from_obj = dynmesh_meshio::read_mesh(&out.join("v73_surface_gzip.obj")).unwrap();
+    assert_eq!(from_mat, from_obj);
+}
