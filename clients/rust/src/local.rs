@@ -1,0 +1,93 @@
+//! Local commands that run the embedded engine without a daemon:
+//! `dynmesh run` (the spec's `run_pynamic --config`) and `dynmesh convert`
+//! (the spec's `mat_file_converter`).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+mod progress;
+
+/// `dynmesh run --config FILE.yaml [--batch] [--out DIR]`
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// The YAML config (the spec's format; `Data.path_str` resolves against the config's folder).
+    #[arg(long)]
+    pub config: PathBuf,
+    /// The config holds one block of parameters per scene (the spec's `--batch`).
+    #[arg(long)]
+    pub batch: bool,
+    /// Output root (default: `Results/` beside the `path_str` folder).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `dynmesh convert FOLDER [--out DIR]`
+#[derive(Debug, clap::Args)]
+pub struct ConvertArgs {
+    /// Folder of `.mat` files: meshes become `.obj`, 3-D image arrays become multi-page `.tiff`.
+    pub folder: PathBuf,
+    /// Where the converted files go (default: the folder itself).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Runs `dynmesh run`: exit 0 when every scene completed, 1 when a scene
+/// failed, 130 when interrupted (Ctrl-C stops after the current frames and
+/// keeps what was computed).
+pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
+    let mut config = dynmesh_engine::RunConfig::from_file(&args.config, args.batch)?;
+    if let Some(out) = &args.out {
+        config.set_out_root(out.clone());
+    }
+    let cancel = dynmesh_engine::CancelToken::new();
+    watch_ctrl_c(cancel.clone());
+    let sink = progress::TerminalSink::new();
+    let summary = dynmesh_engine::run(&config, &sink, &cancel)?;
+    sink.finish();
+    for scene in &summary.scenes {
+        let status = match (&scene.error, scene.cancelled) {
+            (_, true) => "cancelled".to_string(),
+            (Some(e), _) => format!("FAILED: {e}"),
+            (None, _) => "completed".to_string(),
+        };
+        eprintln!("{}: {status}", scene.name);
+        for a in &scene.artifacts {
+            eprintln!("  {}", summary.out_root.join(a).display());
+        }
+    }
+    Ok(if summary.was_cancelled() {
+        ExitCode::from(130)
+    } else if summary.any_failed() {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// Cancels the run on the first Ctrl-C (a second one kills the process as usual).
+fn watch_ctrl_c(cancel: dynmesh_engine::CancelToken) {
+    std::thread::spawn(move || {
+        let Ok(rt) = tokio::runtime::Builder::new_current_thread().enable_io().build() else { return };
+        rt.block_on(async {
+            if tokio::signal::ctrl_c().await.is_ok() {
+                eprintln!("interrupted: stopping after the current frames (Ctrl-C again to abort)");
+                cancel.cancel();
+                let _ = tokio::signal::ctrl_c().await;
+                std::process::exit(130);
+            }
+        });
+    });
+}
+
+/// Runs `dynmesh convert`: exit 0 when every file converted, 1 otherwise.
+pub fn convert(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
+    let out = args.out.clone().unwrap_or_else(|| args.folder.clone());
+    let summary = dynmesh_meshio::convert::convert_mat_folder(&args.folder, &out)?;
+    for c in &summary.converted {
+        eprintln!("{} -> {}", c.source.display(), c.output.display());
+    }
+    for f in &summary.failed {
+        eprintln!("FAILED: {}", f.reason);
+    }
+    Ok(if summary.failed.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
