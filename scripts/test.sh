@@ -29,4 +29,4 @@ log "Rust tests"
 cargo test --locked --workspace
 
 log "Python client tests"
-DYNMESH_DAEMON_BIN="$PWD/target/debug/dynmeshd" .venv/bin/python -m pytest -q clients/python/tests
+DYNMESH_DAEMON_BIN="${CARGO_TARGET_DIR:-$PWD/target}/debug/dynmeshd" .venv/bin/python -m pytest -q clients/python/tests

@@ -150,6 +150,17 @@ async fn analysis_completes_with_rows_and_byte_identical_artifacts() {
         .await
         .unwrap_err();
     assert_eq!(e.code(), Some(tonic::Code::InvalidArgument));
+    // A local `dynmesh run` of the same config writes the same table, byte for byte.
+    let local_out = root.path().join("local-results");
+    let o = std::process::Command::new(dynmesh_bin())
+        .args(["run", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&local_out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read(local_out.join(&csv.path)).unwrap(), on_disk);
     d.stop().await;
 }
 
