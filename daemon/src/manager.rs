@@ -19,7 +19,7 @@ use tokio::sync::{Semaphore, broadcast, watch};
 
 use crate::paths::{self, AllowedRoots, PathError};
 use crate::runner::{AnalysisRunner, ConfigProblem, ConfigSource, PreparedAnalysis, RunReport};
-use crate::store::{Store, StoreError, StoreWriter, is_terminal, now_ms};
+use crate::store::{Store, StoreError, StoreWriter, now_ms};
 
 /// Capacity of each live session's broadcast channel; a watcher that falls
 /// further behind catches up from the log.
@@ -339,7 +339,7 @@ pub struct WatchStart {
 /// True when `ev` is the final state change of a session.
 pub fn is_final_event(ev: &SessionEvent) -> bool {
     match &ev.payload {
-        Some(Payload::State(s)) => is_terminal(s.state()),
+        Some(Payload::State(s)) => s.state().is_terminal(),
         _ => false,
     }
 }
@@ -717,7 +717,7 @@ impl Manager {
     pub fn cancel(&self, id: &str) -> Result<Session, ManagerError> {
         if let Some(l) = self.live_get(id) {
             let s = l.snapshot();
-            if is_terminal(s.state()) {
+            if s.state().is_terminal() {
                 return Err(ManagerError::FailedPrecondition(format!(
                     "session {id} has already ended ({})",
                     s.state().as_str_name()

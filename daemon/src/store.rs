@@ -54,17 +54,6 @@ pub fn now_ms() -> i64 {
         .unwrap_or(0)
 }
 
-/// True for the states a session never leaves.
-pub fn is_terminal(state: SessionState) -> bool {
-    matches!(
-        state,
-        SessionState::Completed
-            | SessionState::Failed
-            | SessionState::Cancelled
-            | SessionState::Interrupted
-    )
-}
-
 /// The redb database of sessions and events.
 pub struct Store {
     db: Database,

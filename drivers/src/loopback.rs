@@ -99,6 +99,7 @@ impl Driver for LoopbackDriver {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

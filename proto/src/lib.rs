@@ -12,3 +12,18 @@ pub mod v1 {
 /// The encoded `FileDescriptorSet` of every dynmesh proto file, for server reflection.
 pub const FILE_DESCRIPTOR_SET: &[u8] =
     include_bytes!(concat!(env!("OUT_DIR"), "/dynmesh_descriptor.bin"));
+
+impl v1::SessionState {
+    /// True for the states a session never leaves: completed, failed,
+    /// cancelled, interrupted (an interrupted session only moves again by an
+    /// explicit resume).
+    pub fn is_terminal(self) -> bool {
+        matches!(
+            self,
+            v1::SessionState::Completed
+                | v1::SessionState::Failed
+                | v1::SessionState::Cancelled
+                | v1::SessionState::Interrupted
+        )
+    }
+}

@@ -91,21 +91,10 @@ pub struct CreateOptions {
     pub request_id: Option<String>,
 }
 
-/// True for the states a session never leaves.
-pub fn is_terminal(state: SessionState) -> bool {
-    matches!(
-        state,
-        SessionState::Completed
-            | SessionState::Failed
-            | SessionState::Cancelled
-            | SessionState::Interrupted
-    )
-}
-
 /// The final state carried by `ev`, when it is a terminal state change.
 pub fn final_state(ev: &SessionEvent) -> Option<SessionState> {
     match &ev.payload {
-        Some(session_event::Payload::State(s)) if is_terminal(s.state()) => Some(s.state()),
+        Some(session_event::Payload::State(s)) if s.state().is_terminal() => Some(s.state()),
         _ => None,
     }
 }

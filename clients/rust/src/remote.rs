@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::Context;
 use dynmesh_client::v1::{Session, SessionEvent, SessionState, session_event::Payload};
-use dynmesh_client::{ClientError, CreateOptions, DynmeshClient, final_state, is_terminal};
+use dynmesh_client::{ClientError, CreateOptions, DynmeshClient, final_state};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 use crate::Command;
@@ -248,7 +248,7 @@ async fn watch(
                     // whose log predates its end): ask for the state
                     printer.finish();
                     let s = client.get(id).await?;
-                    if is_terminal(s.state()) {
+                    if s.state().is_terminal() {
                         return Ok(exit_for(s.state()));
                     }
                     anyhow::bail!(

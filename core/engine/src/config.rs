@@ -459,6 +459,7 @@ impl fmt::Display for BasicGeometryParams {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -95,6 +95,7 @@ fn sort_naturally(paths: &mut [PathBuf]) {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -25,6 +25,7 @@ pub mod natural;
 pub mod obj;
 pub mod off;
 pub mod ply;
+mod scalar;
 pub mod stl;
 mod text;
 pub mod vtp;

@@ -33,46 +33,24 @@ pub fn read_ply(path: &Path) -> Result<TriMesh, ReadError> {
     read_ply_bytes(&bytes, path)
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Scalar {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    I64,
-    U64,
-    F32,
-    F64,
+/// PLY's names of the numeric types (both the classic and the sized spelling).
+fn parse_scalar(name: &[u8]) -> Option<Scalar> {
+    Some(match name {
+        b"char" | b"int8" => Scalar::I8,
+        b"uchar" | b"uint8" => Scalar::U8,
+        b"short" | b"int16" => Scalar::I16,
+        b"ushort" | b"uint16" => Scalar::U16,
+        b"int" | b"int32" => Scalar::I32,
+        b"uint" | b"uint32" => Scalar::U32,
+        b"int64" | b"long" => Scalar::I64,
+        b"uint64" | b"ulong" => Scalar::U64,
+        b"float" | b"float32" => Scalar::F32,
+        b"double" | b"float64" => Scalar::F64,
+        _ => return None,
+    })
 }
 
-impl Scalar {
-    fn parse(name: &[u8]) -> Option<Self> {
-        Some(match name {
-            b"char" | b"int8" => Scalar::I8,
-            b"uchar" | b"uint8" => Scalar::U8,
-            b"short" | b"int16" => Scalar::I16,
-            b"ushort" | b"uint16" => Scalar::U16,
-            b"int" | b"int32" => Scalar::I32,
-            b"uint" | b"uint32" => Scalar::U32,
-            b"int64" | b"long" => Scalar::I64,
-            b"uint64" | b"ulong" => Scalar::U64,
-            b"float" | b"float32" => Scalar::F32,
-            b"double" | b"float64" => Scalar::F64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            Scalar::I8 | Scalar::U8 => 1,
-            Scalar::I16 | Scalar::U16 => 2,
-            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
-            Scalar::I64 | Scalar::U64 | Scalar::F64 => 8,
-        }
-    }
-}
+use crate::scalar::Scalar;
 
 #[derive(Debug, Clone)]
 enum Kind {
@@ -175,25 +153,8 @@ impl Body<'_> {
                         format!("truncated file: {n}-byte {what} expected, {} bytes left", self.data.len().saturating_sub(self.pos)),
                     ));
                 };
-                let le = self.format == Format::Le;
-                macro_rules! num {
-                    ($t:ty, $n:literal) => {{
-                        let mut a = [0u8; $n];
-                        a.copy_from_slice(b);
-                        if le { <$t>::from_le_bytes(a) } else { <$t>::from_be_bytes(a) }
-                    }};
-                }
-                let v = match ty {
-                    Scalar::I8 => f64::from(num!(i8, 1)),
-                    Scalar::U8 => f64::from(num!(u8, 1)),
-                    Scalar::I16 => f64::from(num!(i16, 2)),
-                    Scalar::U16 => f64::from(num!(u16, 2)),
-                    Scalar::I32 => f64::from(num!(i32, 4)),
-                    Scalar::U32 => f64::from(num!(u32, 4)),
-                    Scalar::I64 => num!(i64, 8) as f64,
-                    Scalar::U64 => num!(u64, 8) as f64,
-                    Scalar::F32 => f64::from(num!(f32, 4)),
-                    Scalar::F64 => num!(f64, 8),
+                let Some(v) = ty.decode(b, self.format == Format::Be) else {
+                    return Err(self.err(path, format!("truncated file: {n}-byte {what} expected")));
                 };
                 self.pos += n;
                 Ok(v)
@@ -302,8 +263,8 @@ pub fn read_ply_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh, ReadError> {
                     let (Some(ct), Some(it), Some(name)) = (toks.get(2), toks.get(3), toks.get(4)) else {
                         return Err(header_err(path, line_no, "expected 'property list <count type> <item type> <name>'"));
                     };
-                    let count = Scalar::parse(ct).ok_or_else(|| bad_type(ct))?;
-                    let item = Scalar::parse(it).ok_or_else(|| bad_type(it))?;
+                    let count = parse_scalar(ct).ok_or_else(|| bad_type(ct))?;
+                    let item = parse_scalar(it).ok_or_else(|| bad_type(it))?;
                     if matches!(count, Scalar::F32 | Scalar::F64) {
                         return Err(header_err(path, line_no, "list count type must be an integer type"));
                     }
@@ -312,7 +273,7 @@ pub fn read_ply_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh, ReadError> {
                     let (Some(t), Some(name)) = (toks.get(1), toks.get(2)) else {
                         return Err(header_err(path, line_no, "expected 'property <type> <name>'"));
                     };
-                    Property { name: name.to_vec(), kind: Kind::Scalar(Scalar::parse(t).ok_or_else(|| bad_type(t))?) }
+                    Property { name: name.to_vec(), kind: Kind::Scalar(parse_scalar(t).ok_or_else(|| bad_type(t))?) }
                 };
                 el.props.push(prop);
             }

@@ -151,80 +151,28 @@ fn scan(xml: &[u8]) -> Result<Vec<Tag<'_>>, String> {
     Ok(out)
 }
 
-#[derive(Clone, Copy, Debug)]
-enum NumType {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    I64,
-    U64,
-    F32,
-    F64,
+/// VTK's names of the numeric types.
+fn parse_num_type(s: &str) -> Option<Scalar> {
+    Some(match s {
+        "Int8" | "Char" => Scalar::I8,
+        "UInt8" => Scalar::U8,
+        "Int16" => Scalar::I16,
+        "UInt16" => Scalar::U16,
+        "Int32" => Scalar::I32,
+        "UInt32" => Scalar::U32,
+        "Int64" => Scalar::I64,
+        "UInt64" => Scalar::U64,
+        "Float32" => Scalar::F32,
+        "Float64" => Scalar::F64,
+        _ => return None,
+    })
 }
 
-impl NumType {
-    fn parse(s: &str) -> Option<Self> {
-        Some(match s {
-            "Int8" | "Char" => NumType::I8,
-            "UInt8" => NumType::U8,
-            "Int16" => NumType::I16,
-            "UInt16" => NumType::U16,
-            "Int32" => NumType::I32,
-            "UInt32" => NumType::U32,
-            "Int64" => NumType::I64,
-            "UInt64" => NumType::U64,
-            "Float32" => NumType::F32,
-            "Float64" => NumType::F64,
-            _ => return None,
-        })
-    }
-    fn size(self) -> usize {
-        match self {
-            NumType::I8 | NumType::U8 => 1,
-            NumType::I16 | NumType::U16 => 2,
-            NumType::I32 | NumType::U32 | NumType::F32 => 4,
-            NumType::I64 | NumType::U64 | NumType::F64 => 8,
-        }
-    }
+fn decode_binary(raw: &[u8], ty: Scalar, big: bool) -> Vec<f64> {
+    raw.chunks_exact(ty.size()).filter_map(|b| ty.decode(b, big)).collect()
 }
 
-fn decode_binary(raw: &[u8], ty: NumType, big: bool) -> Vec<f64> {
-    let n = ty.size();
-    raw.chunks_exact(n)
-        .map(|b| {
-            let mut a = [0u8; 8];
-            if big {
-                for (k, &x) in b.iter().rev().enumerate() {
-                    if let Some(s) = a.get_mut(k) {
-                        *s = x;
-                    }
-                }
-            } else {
-                for (k, &x) in b.iter().enumerate() {
-                    if let Some(s) = a.get_mut(k) {
-                        *s = x;
-                    }
-                }
-            }
-            // `a` now holds the value little-endian in its first n bytes.
-            match ty {
-                NumType::I8 => f64::from(a[0] as i8),
-                NumType::U8 => f64::from(a[0]),
-                NumType::I16 => f64::from(i16::from_le_bytes([a[0], a[1]])),
-                NumType::U16 => f64::from(u16::from_le_bytes([a[0], a[1]])),
-                NumType::I32 => f64::from(i32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-                NumType::U32 => f64::from(u32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-                NumType::I64 => i64::from_le_bytes(a) as f64,
-                NumType::U64 => u64::from_le_bytes(a) as f64,
-                NumType::F32 => f64::from(f32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-                NumType::F64 => f64::from_le_bytes(a),
-            }
-        })
-        .collect()
-}
+use crate::scalar::Scalar;
 
 struct Ctx<'a> {
     big: bool,
@@ -318,7 +266,7 @@ fn appended_block(offset: u64, ctx: &Ctx<'_>) -> Result<Vec<u8>, String> {
 
 fn read_array(tag: &Tag<'_>, ctx: &Ctx<'_>) -> Result<Vec<f64>, String> {
     let tname = tag.attr("type").ok_or("DataArray has no type attribute")?;
-    let ty = NumType::parse(tname).ok_or_else(|| format!("unsupported DataArray type '{tname}'"))?;
+    let ty = parse_num_type(tname).ok_or_else(|| format!("unsupported DataArray type '{tname}'"))?;
     match tag.attr("format").unwrap_or("ascii") {
         "ascii" => {
             let mut out = Vec::new();
