@@ -8,14 +8,23 @@
 //!   metric over the frames, red crosses on non-watertight frames of the
 //!   volume-based panels), and a generic line plot.
 //!
+//! * [`npy`]: NumPy `.npy` files (numeric and pickled object arrays) read and
+//!   write, and uncompressed `.npz` archives.
+//!
 //! The library never prints; every error names the file it concerns.
 
 pub mod csv;
+pub mod npy;
+mod pickle;
 pub mod plot;
 
 use std::path::{Path, PathBuf};
 
 pub use csv::{Column, ColumnKind, Row, Table, read_table, write_table};
+pub use npy::{
+    NpyArray, NpyValueError, PyValue, read_npy, read_npy_bytes, write_npy, write_npy_f64,
+    write_npy_i64, write_npz,
+};
 pub use plot::{Panel, Series, evolution_summary, line_plot};
 
 /// Errors of this crate; each names the file.
@@ -37,6 +46,13 @@ pub enum ReportError {
     Invalid { path: PathBuf, message: String },
     #[error("{}: drawing the plot failed: {message}", path.display())]
     Plot { path: PathBuf, message: String },
+    /// A `.npy` file that cannot be read; `offset` is the byte it concerns.
+    #[error("{}: byte {offset}: {message}", path.display())]
+    Npy {
+        path: PathBuf,
+        offset: usize,
+        message: String,
+    },
 }
 
 impl ReportError {
@@ -58,7 +74,8 @@ impl ReportError {
             ReportError::Io { path, .. }
             | ReportError::Parse { path, .. }
             | ReportError::Invalid { path, .. }
-            | ReportError::Plot { path, .. } => path,
+            | ReportError::Plot { path, .. }
+            | ReportError::Npy { path, .. } => path,
         }
     }
 }
