@@ -1,0 +1,536 @@
+//! Sparse symmetric factorisations (faer's simplicial `LLᵀ` and `LDLᵀ`) of a
+//! matrix given in full CSR storage, and the Sylvester inertia count.
+//!
+//! The CSR arrays of a symmetric matrix are, read as CSC, the same matrix, so
+//! faer's sparse view is built straight from our `row_ptr`/`col_idx`/`values`
+//! (no triplet sort). Only the entries with `col ≤ row` (the lower triangle
+//! of the CSR storage) are read; the caller guarantees symmetry.
+//!
+//! The simplicial (column by column) variants are forced: on mesh Laplacians
+//! the factors are so sparse that the supernodal ones are slower, and their
+//! triangular solves are sequential and deterministic (same input → same bits).
+
+use std::sync::Arc;
+
+use dynmesh_mesh::CsrMatrix;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LdltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+    SymmetricOrdering, factorize_symbolic_cholesky,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+
+use crate::SpectralError;
+
+/// Checks that `a` is square and finite and returns its column pointers as
+/// `u32` (faer wants one index type for pointers and indices).
+fn checked_col_ptr(a: &CsrMatrix) -> Result<Vec<u32>, SpectralError> {
+    if a.n_rows() != a.n_cols() {
+        return Err(SpectralError::NotSquare {
+            rows: a.n_rows(),
+            cols: a.n_cols(),
+        });
+    }
+    if a.nnz() > u32::MAX as usize {
+        return Err(SpectralError::Factorization(format!(
+            "{} stored entries exceed the u32 index range",
+            a.nnz()
+        )));
+    }
+    if let Some(pos) = a.values().iter().position(|v| !v.is_finite()) {
+        return Err(SpectralError::NonFinite(format!(
+            "matrix entry #{pos} is {}",
+            a.values()[pos]
+        )));
+    }
+    Ok(a.row_ptr().iter().map(|&p| p as u32).collect())
+}
+
+/// Symbolic analysis (AMD ordering + elimination tree, simplicial) of a
+/// symmetric sparsity pattern, shared by the `LLᵀ` and `LDLᵀ` numeric
+/// factorisations of matrices with that pattern.
+#[derive(Debug, Clone)]
+pub(crate) struct Pattern {
+    n: usize,
+    col_ptr: Vec<u32>,
+    row_idx: Arc<[u32]>,
+    symbolic: Arc<SymbolicCholesky<u32>>,
+}
+
+impl Pattern {
+    /// Analyses the pattern of `a` (square, finite values).
+    pub(crate) fn new(a: &CsrMatrix) -> Result<Self, SpectralError> {
+        let col_ptr = checked_col_ptr(a)?;
+        let n = a.n_rows();
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, a.col_idx());
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+            ..Default::default()
+        };
+        let symbolic =
+            factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, params).map_err(
+                |e| SpectralError::Factorization(format!("symbolic analysis failed: {e:?}")),
+            )?;
+        Ok(Self {
+            n,
+            col_ptr,
+            row_idx: a.col_idx().into(),
+            symbolic: Arc::new(symbolic),
+        })
+    }
+
+    /// Whether `a` has exactly the pattern analysed here (same row pointers
+    /// and column indices as the matrix given to [`Pattern::new`]).
+    pub(crate) fn matches(&self, a: &CsrMatrix) -> bool {
+        a.col_idx() == &self.row_idx[..]
+            && a.n_rows() == self.n
+            && a.n_cols() == self.n
+            && a.row_ptr().len() == self.col_ptr.len()
+            && a.row_ptr()
+                .iter()
+                .zip(&self.col_ptr)
+                .all(|(&p, &q)| p == q as usize)
+    }
+
+    fn view<'a>(&'a self, a: &'a CsrMatrix) -> SparseColMatRef<'a, u32, f64> {
+        let sym =
+            SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, a.col_idx());
+        SparseColMatRef::new(sym, a.values())
+    }
+
+    /// Numeric `LLᵀ` of `a` (same pattern, finite): `Err` when a pivot is not positive.
+    pub(crate) fn llt_values(&self, a: &CsrMatrix) -> Result<Vec<f64>, SpectralError> {
+        if !self.matches(a) {
+            return Err(SpectralError::Factorization(
+                "matrix pattern differs from the analysed one".into(),
+            ));
+        }
+        checked_col_ptr(a)?;
+        let mut values = vec![0.0; self.symbolic.len_val()];
+        let par = Par::Seq;
+        let mut mem = MemBuffer::try_new(
+            self.symbolic
+                .factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+        )
+        .map_err(|_| SpectralError::Factorization("out of memory".into()))?;
+        self.symbolic
+            .factorize_numeric_llt::<f64>(
+                &mut values,
+                self.view(a),
+                Side::Upper,
+                LltRegularization::default(),
+                par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|e| match e {
+                faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => {
+                    SpectralError::NotPositiveDefinite {
+                        pivot: index.saturating_sub(1),
+                    }
+                }
+            })?;
+        Ok(values)
+    }
+
+    /// Numeric `LDLᵀ` of `a` without pivoting (besides the fill-reducing
+    /// ordering): `Err` on an exactly zero or non-finite pivot.
+    pub(crate) fn ldlt_values(&self, a: &CsrMatrix) -> Result<Vec<f64>, SpectralError> {
+        if !self.matches(a) {
+            return Err(SpectralError::Factorization(
+                "matrix pattern differs from the analysed one".into(),
+            ));
+        }
+        checked_col_ptr(a)?;
+        let mut values = vec![0.0; self.symbolic.len_val()];
+        let par = Par::Seq;
+        let mut mem = MemBuffer::try_new(
+            self.symbolic
+                .factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
+        )
+        .map_err(|_| SpectralError::Factorization("out of memory".into()))?;
+        self.symbolic
+            .factorize_numeric_ldlt::<f64>(
+                &mut values,
+                self.view(a),
+                Side::Upper,
+                LdltRegularization::default(),
+                par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|e| match e {
+                faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } => {
+                    SpectralError::Factorization(format!(
+                        "LDLᵀ met a zero or non-finite pivot at step {}",
+                        index.saturating_sub(1)
+                    ))
+                }
+            })?;
+        Ok(values)
+    }
+
+    /// The pivots `D` of an `LDLᵀ` computed by [`Pattern::ldlt_values`]
+    /// (stored first in every column of the simplicial factor).
+    pub(crate) fn ldlt_pivots<'a>(&'a self, values: &'a [f64]) -> impl Iterator<Item = f64> + 'a {
+        let col_ptr: &[u32] = match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => s.col_ptr(),
+            // Never built: the simplicial variant is forced in `new`.
+            SymbolicCholeskyRaw::Supernodal(_) => &[],
+        };
+        col_ptr.windows(2).map(move |w| values[w[0] as usize])
+    }
+}
+
+/// Sparse symmetric positive definite factorisation `P A Pᵀ = L Lᵀ`
+/// (faer's simplicial Cholesky with an AMD fill-reducing ordering `P`) of a
+/// symmetric matrix given in full CSR storage.
+///
+/// Only the entries with `col ≤ row` are read (the caller guarantees
+/// symmetry). Factoring and solving are sequential and deterministic.
+#[derive(Debug)]
+pub struct Cholesky {
+    pattern: Pattern,
+    values: Vec<f64>,
+}
+
+impl Cholesky {
+    /// Factors `a` (`n × n`, symmetric, full CSR storage).
+    ///
+    /// Errors: [`SpectralError::NotSquare`], [`SpectralError::NonFinite`]
+    /// (a NaN/inf entry), [`SpectralError::NotPositiveDefinite`] (a pivot
+    /// ≤ 0: `a` is not SPD), [`SpectralError::Factorization`].
+    pub fn factor(a: &CsrMatrix) -> Result<Cholesky, SpectralError> {
+        let pattern = Pattern::new(a)?;
+        let values = pattern.llt_values(a)?;
+        Ok(Cholesky { pattern, values })
+    }
+
+    /// Factors `a`, reusing the symbolic analysis of `self` when `a` has the
+    /// same pattern (a time sequence with fixed faces); otherwise a fresh
+    /// [`Cholesky::factor`].
+    pub fn refactor(&self, a: &CsrMatrix) -> Result<Cholesky, SpectralError> {
+        if !self.pattern.matches(a) {
+            return Cholesky::factor(a);
+        }
+        checked_col_ptr(a)?;
+        let pattern = self.pattern.clone();
+        let values = pattern.llt_values(a)?;
+        Ok(Cholesky { pattern, values })
+    }
+
+    pub(crate) fn from_pattern(pattern: Pattern, a: &CsrMatrix) -> Result<Cholesky, SpectralError> {
+        let values = pattern.llt_values(a)?;
+        Ok(Cholesky { pattern, values })
+    }
+
+    /// Dimension `n` of the factored matrix.
+    pub fn n(&self) -> usize {
+        self.pattern.n
+    }
+
+    /// Number of stored entries of the factor `L` (a measure of fill-in).
+    pub fn factor_nnz(&self) -> usize {
+        self.values.len()
+    }
+
+    /// Solves `A x = b` (`b`: `n` entries) and returns `x`.
+    ///
+    /// # Panics
+    /// If `b.len() != n`.
+    pub fn solve(&self, b: &[f64]) -> Vec<f64> {
+        let mut x = b.to_vec();
+        self.solve_in_place(&mut x);
+        x
+    }
+
+    /// Solves `A x = b` in place (`b`: `n` entries, overwritten by `x`).
+    ///
+    /// # Panics
+    /// If `b.len() != n`.
+    pub fn solve_in_place(&self, b: &mut [f64]) {
+        self.solve_many(b, 1);
+    }
+
+    /// Solves `A X = B` in place for `m` right-hand sides: `b` is `n × m`
+    /// column-major (`b[i + n·j]` = row `i` of column `j`). The columns are
+    /// processed together (four at a time inside faer's sparse triangular
+    /// solves), each column giving the same bits as a single [`Cholesky::solve`].
+    ///
+    /// # Panics
+    /// If `b.len() != n·m`.
+    pub fn solve_many(&self, b: &mut [f64], m: usize) {
+        let n = self.pattern.n;
+        assert_eq!(
+            b.len(),
+            n * m,
+            "solve_many: b must hold n·m = {}·{} values",
+            n,
+            m
+        );
+        if n == 0 || m == 0 {
+            return;
+        }
+        let par = Par::Seq;
+        // Blocks of at most 64 columns keep the permutation buffer small.
+        const BLOCK: usize = 64;
+        let mut mem = MemBuffer::new(
+            self.pattern
+                .symbolic
+                .solve_in_place_scratch::<f64>(m.min(BLOCK), par),
+        );
+        let llt = LltRef::<'_, u32, f64>::new(&self.pattern.symbolic, &self.values);
+        for chunk in b.chunks_mut(n * BLOCK) {
+            let cols = chunk.len() / n;
+            let rhs = MatMut::from_column_major_slice_mut(chunk, n, cols);
+            llt.solve_in_place_with_conj(Conj::No, rhs, par, MemStack::new(&mut mem));
+        }
+    }
+}
+
+/// A numeric `LDLᵀ` factorisation (no pivoting beyond the fill-reducing
+/// ordering), used for inertia counts and indefinite solves.
+#[derive(Debug)]
+pub(crate) struct Ldlt {
+    pattern: Pattern,
+    values: Vec<f64>,
+}
+
+impl Ldlt {
+    pub(crate) fn factor(a: &CsrMatrix) -> Result<Ldlt, SpectralError> {
+        let pattern = Pattern::new(a)?;
+        Self::from_pattern(pattern, a)
+    }
+
+    pub(crate) fn from_pattern(pattern: Pattern, a: &CsrMatrix) -> Result<Ldlt, SpectralError> {
+        let values = pattern.ldlt_values(a)?;
+        Ok(Ldlt { pattern, values })
+    }
+
+    /// `(negative, zero, positive)` pivot counts = the inertia of `A`
+    /// (Sylvester: `P A Pᵀ = L D Lᵀ` is a congruence).
+    pub(crate) fn inertia(&self) -> (usize, usize, usize) {
+        let mut c = (0, 0, 0);
+        for d in self.pattern.ldlt_pivots(&self.values) {
+            if d < 0.0 {
+                c.0 += 1;
+            } else if d == 0.0 {
+                c.1 += 1;
+            } else {
+                c.2 += 1;
+            }
+        }
+        c
+    }
+
+    #[allow(dead_code)]
+    pub(crate) fn solve_in_place(&self, b: &mut [f64]) {
+        let n = self.pattern.n;
+        let par = Par::Seq;
+        let mut mem = MemBuffer::new(self.pattern.symbolic.solve_in_place_scratch::<f64>(1, par));
+        let ldlt = LdltRef::<'_, u32, f64>::new(&self.pattern.symbolic, &self.values);
+        ldlt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(b, n, 1),
+            par,
+            MemStack::new(&mut mem),
+        );
+    }
+}
+
+/// `alpha·diag(mass) + beta·W`, with the pattern of `w` (`n × n`, which must
+/// store its diagonal; `mass`: `n` entries, the lumped mass / vertex areas).
+///
+/// With the mesh convention (`W` negative semi-definite, `mass > 0`),
+/// `mass_plus_stiffness(w, m, σ, −1)` is the SPD matrix `−W + σM` of the
+/// shift-invert solves and `(w, m, 1, −t)` the implicit heat step `M − tW`.
+///
+/// # Panics
+/// If `mass.len() != n` or a diagonal entry of `w` is not stored.
+pub fn mass_plus_stiffness(w: &CsrMatrix, mass: &[f64], alpha: f64, beta: f64) -> CsrMatrix {
+    let n = w.n_rows();
+    assert_eq!(
+        mass.len(),
+        n,
+        "mass_plus_stiffness: mass must have n = {n} entries"
+    );
+    let mut values: Vec<f64> = w.values().iter().map(|&v| beta * v).collect();
+    let rp = w.row_ptr();
+    let ci = w.col_idx();
+    for i in 0..n {
+        let row = &ci[rp[i]..rp[i + 1]];
+        let k = row.binary_search(&(i as u32)).unwrap_or_else(|_| {
+            panic!("mass_plus_stiffness: W does not store its diagonal entry ({i}, {i})")
+        });
+        values[rp[i] + k] += alpha * mass[i];
+    }
+    CsrMatrix::from_parts(n, w.n_cols(), rp.to_vec(), ci.to_vec(), values)
+        .unwrap_or_else(|e| panic!("mass_plus_stiffness: pattern of W is invalid: {e}"))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use dynmesh_mesh::shapes::icosphere;
+    use dynmesh_mesh::{cotan_laplacian, vertex_areas};
+
+    #[allow(clippy::needless_range_loop)]
+    fn dense_solve(a: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
+        // Gaussian elimination with partial pivoting.
+        let n = b.len();
+        let mut m: Vec<Vec<f64>> = a
+            .iter()
+            .zip(b)
+            .map(|(r, &bi)| r.iter().copied().chain([bi]).collect())
+            .collect();
+        for c in 0..n {
+            let p = (c..n)
+                .max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))
+                .unwrap();
+            m.swap(c, p);
+            for r in c + 1..n {
+                let f = m[r][c] / m[c][c];
+                for k in c..=n {
+                    m[r][k] -= f * m[c][k];
+                }
+            }
+        }
+        let mut x = vec![0.0; n];
+        for r in (0..n).rev() {
+            let s: f64 = (r + 1..n).map(|k| m[r][k] * x[k]).sum();
+            x[r] = (m[r][n] - s) / m[r][r];
+        }
+        x
+    }
+
+    fn spd_matrix() -> CsrMatrix {
+        let mesh = icosphere(1, 1.0);
+        let w = cotan_laplacian(&mesh);
+        let m = vertex_areas(&mesh);
+        mass_plus_stiffness(&w, &m, 1.0, -0.1)
+    }
+
+    fn rhs(n: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+            })
+            .collect()
+    }
+
+    #[test]
+    fn solve_matches_dense() {
+        let a = spd_matrix();
+        let n = a.n_rows();
+        let chol = Cholesky::factor(&a).unwrap();
+        assert_eq!(chol.n(), n);
+        let b = rhs(n, 7);
+        let x = chol.solve(&b);
+        let xd = dense_solve(&a.to_dense(), &b);
+        let err = x
+            .iter()
+            .zip(&xd)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        let xn = xd.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        assert!(err <= 1e-12 * xn, "err {err}");
+        let r = a.mul_vec(&x);
+        let res = r
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        let bn = b.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        assert!(res <= 1e-12 * bn, "residual {res}");
+    }
+
+    #[test]
+    fn solve_many_equals_repeated_solve() {
+        let a = spd_matrix();
+        let n = a.n_rows();
+        let chol = Cholesky::factor(&a).unwrap();
+        for m in [1usize, 3, 5, 8, 70] {
+            let b = rhs(n * m, m as u64);
+            let mut x = b.clone();
+            chol.solve_many(&mut x, m);
+            for j in 0..m {
+                let single = chol.solve(&b[j * n..(j + 1) * n]);
+                assert_eq!(&x[j * n..(j + 1) * n], &single[..], "column {j} of {m}");
+            }
+        }
+        let mut y = rhs(n, 3);
+        let z = chol.solve(&y);
+        chol.solve_in_place(&mut y);
+        assert_eq!(y, z);
+    }
+
+    #[test]
+    fn rejects_bad_input() {
+        let mesh = icosphere(1, 1.0);
+        let w = cotan_laplacian(&mesh);
+        let m = vertex_areas(&mesh);
+        // W itself is negative semi-definite.
+        assert!(matches!(
+            Cholesky::factor(&w),
+            Err(SpectralError::NotPositiveDefinite { .. })
+        ));
+        // −W is only semi-definite: singular (a tiny or zero last pivot) or an error, never a silent success with garbage.
+        let indefinite = mass_plus_stiffness(&w, &m, -1.0, -1.0);
+        assert!(Cholesky::factor(&indefinite).is_err());
+        let mut bad = spd_matrix();
+        bad.values_mut()[3] = f64::NAN;
+        assert!(matches!(
+            Cholesky::factor(&bad),
+            Err(SpectralError::NonFinite(_))
+        ));
+        let rect = CsrMatrix::from_triplets(2, 3, &[(0, 0, 1.0)]).unwrap();
+        assert!(matches!(
+            Cholesky::factor(&rect),
+            Err(SpectralError::NotSquare { .. })
+        ));
+    }
+
+    #[test]
+    fn refactor_reuses_pattern() {
+        let mesh = icosphere(2, 1.0);
+        let w = cotan_laplacian(&mesh);
+        let m = vertex_areas(&mesh);
+        let a1 = mass_plus_stiffness(&w, &m, 1.0, -1.0);
+        let a2 = mass_plus_stiffness(&w, &m, 2.0, -0.5);
+        let c1 = Cholesky::factor(&a1).unwrap();
+        let c2 = c1.refactor(&a2).unwrap();
+        let b = rhs(a2.n_rows(), 11);
+        assert_eq!(c2.solve(&b), Cholesky::factor(&a2).unwrap().solve(&b));
+    }
+
+    #[test]
+    fn ldlt_inertia() {
+        let mesh = icosphere(2, 1.0);
+        let w = cotan_laplacian(&mesh);
+        let m = vertex_areas(&mesh);
+        // −W − σM with σ between λ₀ = 0 and λ₁ ≈ 2: one negative pivot.
+        let a = mass_plus_stiffness(&w, &m, -1.0, -1.0);
+        let l = Ldlt::factor(&a).unwrap();
+        let (neg, zero, pos) = l.inertia();
+        assert_eq!((neg, zero, pos), (1, 0, a.n_rows() - 1));
+        let b = rhs(a.n_rows(), 5);
+        let mut x = b.clone();
+        l.solve_in_place(&mut x);
+        let r = a.mul_vec(&x);
+        let res = r
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        assert!(res < 1e-10, "{res}");
+    }
+}
