@@ -160,3 +160,72 @@ fn convert_turns_mat_meshes_into_obj_and_image_stacks_into_tiff() {
     let from_obj = dynmesh_meshio::read_mesh(&out.join("v73_surface_gzip.obj")).unwrap();
     assert_eq!(from_mat, from_obj);
 }
+
+const REEB_CONFIG: &str = "Data:\n  path_str: './Mesh_models'\n\nReeb_Graph:\n  compute_reeb: True\n  time_graph_analysis: True\n  reeb_scalar: 'geodesic'\n  bins: 30\n  scalar_args:\n    vertex_ref_index: [4896]\n\nGraph_similarity:\n    graph_sim: True\n    graph_metrics: all\n";
+
+#[test]
+fn reeb_run_writes_graphs_fields_time_analysis_and_similarity() {
+    let d = tree(&[("scene1", &[(0, "model_0.obj"), (1, "model_1.obj"), (2, "model_2.obj")])]);
+    std::fs::write(d.path().join("config.yaml"), REEB_CONFIG).unwrap();
+    let o = dynmesh().args(["run", "--config"]).arg(d.path().join("config.yaml")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let scene = d.path().join("Results/scene1");
+    for i in 0..3 {
+        let json = std::fs::read_to_string(scene.join(format!("Reeb_Graphs/Reeb_T{i:04}.json"))).unwrap();
+        assert!(json.contains("\"f_value\"") && json.contains("\"vertices\""), "{json:.200}");
+        let npy = std::fs::read(scene.join(format!("Reeb_Graphs/Scalar_T{i:04}.npy"))).unwrap();
+        assert_eq!(&npy[..6], b"\x93NUMPY");
+        // One float64 per vertex of the frame.
+        let header_len = u16::from_le_bytes([npy[8], npy[9]]) as usize;
+        assert_eq!((npy.len() - 10 - header_len) / 8, count_prefix(&camel(i), "v "));
+    }
+    let time = read_csv(&scene.join("Graph_time_analysis/graph_time_analysis.csv"));
+    assert_eq!(time.len(), 4);
+    for c in ["n_nodes", "n_edges", "betti_1", "lcc_diameter", "wasserstein_distance", "spectral_laplacian_distance", "graph_edit_distance", "ged_exact"] {
+        assert!(time[0].iter().any(|h| h == c), "{c} missing in {:?}", time[0]);
+    }
+    for p in ["structure.png", "distances.png", "cycles_diameter.png"] {
+        assert!(scene.join("Graph_time_analysis").join(p).exists(), "{p}");
+    }
+    let sim = read_csv(&scene.join("Graph_analysis/graph_similarity.csv"));
+    assert_eq!(sim.len(), 3, "one row per consecutive pair");
+    for c in [
+        "degree_wasserstein",
+        "spectral_laplacian",
+        "interleaving_distance",
+        "labeled_interleaving_distance",
+        "function_distortion_distance",
+        "branch_decomposition_distance",
+        "extended_persistence_bottleneck",
+    ] {
+        assert!(sim[0].iter().any(|h| h == c), "{c} missing in {:?}", sim[0]);
+    }
+    assert!(scene.join("Graph_analysis/graph_similarity.png").exists());
+
+    // The same analysis run on the folder of graphs gives the same table.
+    let again = d.path().join("again");
+    let o = dynmesh().args(["reeb", "analyze"]).arg(scene.join("Reeb_Graphs")).arg("--out").arg(&again).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = std::fs::read_to_string(again.join("graph_time_analysis.csv")).unwrap();
+    let b = std::fs::read_to_string(scene.join("Graph_time_analysis/graph_time_analysis.csv")).unwrap();
+    assert_eq!(a.lines().skip(1).map(|l| l.split_once(',').map(|x| x.1).unwrap_or("")).collect::<Vec<_>>(),
+               b.lines().skip(1).map(|l| l.split_once(',').map(|x| x.1).unwrap_or("")).collect::<Vec<_>>());
+}
+
+#[test]
+fn reeb_parameter_errors_name_the_parameter() {
+    let d = tree(&[("scene1", &[(0, "model_0.obj")])]);
+    for (args, needle) in [
+        ("reeb_scalar: 'geodesic'\n  vertex_ref_index: [7000]", "vertex_ref_index"),
+        ("reeb_scalar: 'no_such_field'", "no_such_field"),
+        ("reeb_scalar: 'harmonic'\n  source_idx: 'somewhere'", "Reeb_Graph.source_idx"),
+        ("reeb_scalar: 'geodesic'\n  bins: 0", "Reeb_Graph.bins"),
+        ("reeb_scalar: 'geodesic'\n  source_follow: 'map'", "source_follow"),
+    ] {
+        let yaml = format!("Data: {{path_str: './Mesh_models'}}\nReeb_Graph:\n  compute_reeb: True\n  {args}\n");
+        std::fs::write(d.path().join("bad.yaml"), &yaml).unwrap();
+        let o = dynmesh().args(["run", "--config"]).arg(d.path().join("bad.yaml")).output().unwrap();
+        assert!(!o.status.success(), "{yaml}");
+        assert!(stderr(&o).contains(needle), "{needle}: {}", stderr(&o));
+    }
+}

@@ -91,3 +91,75 @@ pub fn convert(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
     }
     Ok(if summary.failed.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
+
+/// `dynmesh reeb …`
+#[derive(Debug, clap::Subcommand)]
+pub enum ReebCommand {
+    /// Time graph analysis and graph similarity of a folder of Reeb graphs
+    /// (`Reeb_T*.json`, e.g. hand-edited ones in `Reeb_graph_manual_edit/`).
+    Analyze {
+        /// Folder of node-link JSON graphs, in natural order of their names.
+        dir: PathBuf,
+        /// Where the CSVs and plots go (default: the folder itself).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Graph similarity metrics ('all' or names separated by commas).
+        #[arg(long, default_value = "all")]
+        metrics: String,
+    },
+}
+
+/// Runs `dynmesh reeb analyze`.
+pub fn reeb(cmd: &ReebCommand) -> anyhow::Result<ExitCode> {
+    let ReebCommand::Analyze { dir, out, metrics } = cmd;
+    let out = out.clone().unwrap_or_else(|| dir.clone());
+    let metrics: Vec<dynmesh_graph::GraphMetric> = if metrics.trim() == "all" {
+        dynmesh_graph::GraphMetric::ALL.to_vec()
+    } else {
+        metrics
+            .split(',')
+            .map(|m| {
+                dynmesh_graph::GraphMetric::from_name(m.trim()).ok_or_else(|| {
+                    let names: Vec<&str> = dynmesh_graph::GraphMetric::ALL.iter().map(|m| m.name()).collect();
+                    anyhow::anyhow!("--metrics: unknown graph metric '{}' (known: {})", m.trim(), names.join(", "))
+                })
+            })
+            .collect::<anyhow::Result<_>>()?
+    };
+    let graphs = dynmesh_engine::graph_stage::load_graphs(dir).map_err(anyhow::Error::msg)?;
+    let (files, _) = dynmesh_engine::graph_stage::write_time_analysis(&graphs, &out).map_err(anyhow::Error::msg)?;
+    for f in files {
+        eprintln!("{}", out.join(f).display());
+    }
+    if graphs.len() >= 2 {
+        let (files, _) = dynmesh_engine::graph_stage::write_similarity(&graphs, &metrics, &out).map_err(anyhow::Error::msg)?;
+        for f in files {
+            eprintln!("{}", out.join(f).display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `dynmesh spectrum FILE -k N`
+#[derive(Debug, clap::Args)]
+pub struct SpectrumArgs {
+    /// A mesh file.
+    pub file: PathBuf,
+    /// Number of eigenpairs.
+    #[arg(short, long, default_value_t = 100)]
+    pub k: usize,
+}
+
+/// Runs `dynmesh spectrum`: one line per eigenpair, `index,eigenvalue,relative_residual`,
+/// for −Wφ = λMφ (cotangent stiffness W, barycentric lumped mass M), ascending.
+pub fn spectrum(args: &SpectrumArgs) -> anyhow::Result<ExitCode> {
+    let mesh = dynmesh_meshio::read_mesh(&args.file)?;
+    let pairs = dynmesh_spectral::eigenpairs(&mesh, args.k, &dynmesh_spectral::EigenOptions::default())
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?;
+    let mut out = String::from("index,eigenvalue,relative_residual\n");
+    for (i, (v, r)) in pairs.values.iter().zip(&pairs.residuals).enumerate() {
+        out.push_str(&format!("{i},{v:?},{r:e}\n"));
+    }
+    print!("{out}");
+    Ok(ExitCode::SUCCESS)
+}

@@ -31,6 +31,11 @@ enum Command {
     Run(local::RunArgs),
     /// Convert a folder of .mat files to .obj / .tiff.
     Convert(local::ConvertArgs),
+    /// Reeb graph tools.
+    #[command(subcommand)]
+    Reeb(local::ReebCommand),
+    /// Print the lowest Laplace-Beltrami eigenvalues of a mesh as CSV.
+    Spectrum(local::SpectrumArgs),
     /// Submit an analysis to dynmeshd; prints the session id on the last line.
     Submit {
         /// The YAML config (its absolute path is sent; the daemon must see the same filesystem).
@@ -88,6 +93,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => local::run(&args),
         Command::Convert(args) => local::convert(&args),
+        Command::Reeb(cmd) => local::reeb(&cmd),
+        Command::Spectrum(args) => local::spectrum(&args),
         remote_cmd => match tokio::runtime::Builder::new_multi_thread()
             .enable_all()
             .build()

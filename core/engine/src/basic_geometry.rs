@@ -10,15 +10,13 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
 
-use dynmesh_mesh::{GlobalGeometry, Metric, global_geometry};
+use dynmesh_mesh::{GlobalGeometry, Metric, TriMesh, global_geometry};
 use dynmesh_report::{Column, ColumnKind, Panel, Row as TableRow, Table};
-use rayon::prelude::*;
 
 use crate::config::BasicGeometryParams;
-use crate::pipeline::StageOutput;
-use crate::progress::{CancelToken, Event, LogLevel, Sink};
+use crate::pipeline::{FrameStage, StageOutput};
+use crate::progress::{Event, LogLevel, Sink};
 use crate::scenes::Scene;
 
 /// Name of the stage and of its result table.
@@ -95,85 +93,74 @@ impl Release {
     }
 }
 
-/// Runs the stage for one scene.
-pub(crate) fn run(
-    scene: &Scene,
-    params: &BasicGeometryParams,
-    out_root: &Path,
-    sink: &dyn Sink,
-    cancel: &CancelToken,
-) -> StageOutput {
-    let total = scene.frames.len() as u64;
-    sink.emit(Event::StageStarted { scene: scene.name.clone(), stage: STAGE.into(), total });
-    let metrics = &params.metrics;
-    let release = Mutex::new(Release { slots: (0..scene.frames.len()).map(|_| None).collect(), next: 0, rows: Vec::new() });
-    let done = AtomicU64::new(0);
+/// The stage for one scene: measures frames as they arrive, writes the
+/// table (and plot) at the end.
+pub(crate) struct BasicGeometryStage<'a> {
+    scene: &'a Scene,
+    params: &'a BasicGeometryParams,
+    out_root: &'a Path,
+    sink: &'a dyn Sink,
+    release: Mutex<Release>,
+}
 
-    (0..scene.frames.len()).into_par_iter().for_each(|i| {
-        if cancel.is_cancelled() {
-            return;
-        }
-        let path = &scene.frames[i];
-        let result = dynmesh_meshio::read_mesh(path).map_err(|e| e.to_string()).map(|mesh| {
-            let geometry = global_geometry(&mesh, metrics);
+impl<'a> BasicGeometryStage<'a> {
+    pub(crate) fn new(scene: &'a Scene, params: &'a BasicGeometryParams, out_root: &'a Path, sink: &'a dyn Sink) -> Self {
+        let release = Mutex::new(Release { slots: (0..scene.frames.len()).map(|_| None).collect(), next: 0, rows: Vec::new() });
+        Self { scene, params, out_root, sink, release }
+    }
+}
+
+impl FrameStage for BasicGeometryStage<'_> {
+    fn name(&self) -> &'static str {
+        STAGE
+    }
+
+    fn on_frame(&self, i: usize, mesh: Result<&TriMesh, &str>) {
+        let result = mesh.map_err(str::to_string).map(|mesh| {
+            let geometry = global_geometry(mesh, &self.params.metrics);
             Measured { center: geometry.center, watertight: geometry.is_watertight, geometry }
         });
-        if let Err(e) = &result {
-            sink.emit(Event::Log { level: LogLevel::Error, scene: scene.name.clone(), message: e.clone() });
-        }
-        let mut r = match release.lock() {
+        let mut r = match self.release.lock() {
             Ok(g) => g,
             Err(p) => p.into_inner(),
         };
-        r.slots[i] = Some(result);
-        r.drain(scene, metrics, sink, true);
-        drop(r);
-        let d = done.fetch_add(1, Ordering::SeqCst) + 1;
-        sink.emit(Event::Progress { scene: scene.name.clone(), stage: STAGE.into(), done: d, total });
-    });
-
-    let mut release = match release.into_inner() {
-        Ok(r) => r,
-        Err(p) => p.into_inner(),
-    };
-    let cancelled = cancel.is_cancelled() && release.slots.iter().any(|s| s.is_none());
-    release.drain(scene, metrics, sink, false);
-    let mut errors: Vec<String> = release.slots.iter().filter_map(|s| match s {
-        Some(Err(e)) => Some(e.clone()),
-        _ => None,
-    }).collect();
-    if cancelled {
-        let skipped = release.slots.iter().filter(|s| s.is_none()).count();
-        sink.emit(Event::Log {
-            level: LogLevel::Warn,
-            scene: scene.name.clone(),
-            message: format!("cancelled: {skipped} of {total} frames were not measured; the table holds the others"),
-        });
+        if let Some(slot) = r.slots.get_mut(i) {
+            *slot = Some(result);
+        }
+        r.drain(self.scene, &self.params.metrics, self.sink, true);
     }
 
-    let mut artifacts = Vec::new();
-    let rel_dir = PathBuf::from(&scene.name).join(STAGE);
-    let dir = out_root.join(&rel_dir);
-    if release.rows.is_empty() {
-        errors.push(format!("{}: no frame could be measured; no table written", scene.name));
-    } else {
-        match write_outputs(&release.rows, params.plot, &dir) {
-            Ok(written) => {
-                for name in written {
-                    let rel = rel_dir.join(name);
-                    let kind = if name.ends_with(".png") { "png" } else { "csv" };
-                    sink.emit(Event::Artifact { scene: scene.name.clone(), path: rel.clone(), kind: kind.into() });
-                    artifacts.push(rel);
+    fn finish(self: Box<Self>, _cancelled: bool) -> StageOutput {
+        let (scene, sink) = (self.scene, self.sink);
+        let mut release = match self.release.into_inner() {
+            Ok(r) => r,
+            Err(p) => p.into_inner(),
+        };
+        release.drain(scene, &self.params.metrics, sink, false);
+        let mut errors = Vec::new();
+        let mut artifacts = Vec::new();
+        let rel_dir = PathBuf::from(&scene.name).join(STAGE);
+        let dir = self.out_root.join(&rel_dir);
+        if release.rows.is_empty() {
+            errors.push(format!("{}: no frame could be measured; no table written", scene.name));
+        } else {
+            match write_outputs(&release.rows, self.params.plot, &dir) {
+                Ok(written) => {
+                    for name in written {
+                        let rel = rel_dir.join(name);
+                        let kind = if name.ends_with(".png") { "png" } else { "csv" };
+                        sink.emit(Event::Artifact { scene: scene.name.clone(), path: rel.clone(), kind: kind.into() });
+                        artifacts.push(rel);
+                    }
+                }
+                Err(e) => {
+                    sink.emit(Event::Log { level: LogLevel::Error, scene: scene.name.clone(), message: e.clone() });
+                    errors.push(e);
                 }
             }
-            Err(e) => {
-                sink.emit(Event::Log { level: LogLevel::Error, scene: scene.name.clone(), message: e.clone() });
-                errors.push(e);
-            }
         }
+        StageOutput { artifacts, errors }
     }
-    sink.emit(Event::StageFinished { scene: scene.name.clone(), stage: STAGE.into() });
-    StageOutput { artifacts, errors, cancelled }
 }
 
 /// How a column is written in the CSV.

@@ -20,6 +20,8 @@ use std::path::{Path, PathBuf};
 use dynmesh_mesh::Metric;
 use serde_norway::Value;
 
+use crate::reeb_config::{GraphSimilarityParams, ReebParams};
+
 /// What the config asks for, once parsed and checked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunConfig {
@@ -39,6 +41,10 @@ pub struct RunConfig {
 pub struct SceneParams {
     /// The spec's `Basic_Geometry` block; `None` when absent.
     pub basic_geometry: Option<BasicGeometryParams>,
+    /// The spec's `Reeb_Graph` block; `None` when absent.
+    pub reeb: Option<ReebParams>,
+    /// The spec's `Graph_similarity` block; `None` when absent.
+    pub graph_similarity: Option<GraphSimilarityParams>,
 }
 
 /// The spec's `Basic_Geometry` block ("Global Geometry Parameters").
@@ -106,7 +112,7 @@ impl ConfigError {
 /// The analysis blocks of the spec.
 const SECTIONS: &[&str] = &["Basic_Geometry", "Functional_Map", "Reeb_Graph", "Graph_similarity"];
 /// Sections that the spec defines but this version does not run yet.
-const NOT_IMPLEMENTED: &[&str] = &["Functional_Map", "Reeb_Graph", "Graph_similarity"];
+const NOT_IMPLEMENTED: &[&str] = &["Functional_Map"];
 const BASIC_GEOMETRY_KEYS: &[&str] = &["compute_basicGeo", "plot_basicGeo", "metrics"];
 
 impl RunConfig {
@@ -287,12 +293,12 @@ fn default_out_root(data_root: &Path) -> PathBuf {
 }
 
 /// Error-building context.
-struct Cx {
-    source_name: String,
+pub(crate) struct Cx {
+    pub(crate) source_name: String,
 }
 
 impl Cx {
-    fn invalid(&self, field: &str, expected: &str, found: &Value) -> ConfigError {
+    pub(crate) fn invalid(&self, field: &str, expected: &str, found: &Value) -> ConfigError {
         ConfigError::Invalid {
             source_name: self.source_name.clone(),
             field: field.to_string(),
@@ -305,7 +311,7 @@ impl Cx {
         ConfigError::Missing { source_name: self.source_name.clone(), field: field.into(), hint: hint.into() }
     }
 
-    fn key_str(&self, k: &Value, parent: &str) -> Result<String, ConfigError> {
+    pub(crate) fn key_str(&self, k: &Value, parent: &str) -> Result<String, ConfigError> {
         match k {
             Value::String(s) => Ok(s.clone()),
             Value::Number(n) => Ok(n.to_string()),
@@ -322,6 +328,8 @@ impl Cx {
             let field = format!("{prefix}{key}");
             match key.as_str() {
                 "Basic_Geometry" => params.basic_geometry = Some(self.basic_geometry(v, &field)?),
+                "Reeb_Graph" => params.reeb = Some(self.reeb(v, &field)?),
+                "Graph_similarity" => params.graph_similarity = Some(self.graph_similarity(v, &field)?),
                 s if NOT_IMPLEMENTED.contains(&s) => self.reject_if_requested(v, &field, s)?,
                 _ => {
                     return Err(ConfigError::UnknownKey {
@@ -426,7 +434,7 @@ impl Cx {
 }
 
 /// YAML booleans, including the spec's `True`/`False` written as strings.
-fn as_bool(v: &Value) -> Option<bool> {
+pub(crate) fn as_bool(v: &Value) -> Option<bool> {
     match v {
         Value::Bool(b) => Some(*b),
         Value::String(s) => match s.trim() {
@@ -439,7 +447,7 @@ fn as_bool(v: &Value) -> Option<bool> {
 }
 
 /// A short description of a YAML value for error messages.
-fn describe(v: &Value) -> String {
+pub(crate) fn describe(v: &Value) -> String {
     match v {
         Value::Null => "nothing (null)".into(),
         Value::Bool(b) => format!("the bool {b}"),

@@ -11,11 +11,15 @@
 
 mod basic_geometry;
 pub mod config;
+pub mod graph_stage;
 pub mod pipeline;
 pub mod progress;
+mod reeb_stage;
+pub mod reeb_config;
 pub mod scenes;
 
 pub use config::{BasicGeometryParams, ConfigError, RunConfig, SceneParams};
 pub use pipeline::{EngineError, RunSummary, SceneOutcome, run};
 pub use basic_geometry::{CSV_NAME as BASIC_GEOMETRY_CSV, PLOT_NAME as BASIC_GEOMETRY_PLOT, STAGE as BASIC_GEOMETRY};
+pub use reeb_config::{GeodesicSolverChoice, GraphSimilarityParams, HeatTimeChoice, ReebMethod, ReebParams, VertexChoice};
 pub use progress::{CancelToken, CollectingSink, Event, LogLevel, NullSink, Sink};

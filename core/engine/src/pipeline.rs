@@ -3,9 +3,16 @@
 //! others; a frame that fails does not lose the other frames of its scene.
 
 use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
 
-use crate::basic_geometry;
+use dynmesh_mesh::TriMesh;
+use rayon::prelude::*;
+
+use crate::basic_geometry::BasicGeometryStage;
 use crate::config::RunConfig;
+use crate::graph_stage;
+use crate::reeb_stage::ReebStage;
 use crate::progress::{CancelToken, Event, LogLevel, Sink};
 use crate::scenes::{self, Scene, SceneError};
 
@@ -53,9 +60,20 @@ pub struct SceneOutcome {
 /// What a stage of one scene produced.
 pub(crate) struct StageOutput {
     pub artifacts: Vec<PathBuf>,
-    /// Errors of single frames or files; the stage wrote what it could.
+    /// Errors of the stage; it wrote what it could.
     pub errors: Vec<String>,
-    pub cancelled: bool,
+}
+
+/// A stage that works frame by frame: each mesh is read once per scene and
+/// handed to every such stage.
+pub(crate) trait FrameStage: Sync {
+    /// The stage's name (`Basic_Geometry`), also its result folder.
+    fn name(&self) -> &'static str;
+    /// Called from worker threads, once per frame, with the frame's mesh or
+    /// the error that made it unreadable (already logged).
+    fn on_frame(&self, index: usize, mesh: Result<&TriMesh, &str>);
+    /// Called once after the frames (all of them, or those done before a cancel).
+    fn finish(self: Box<Self>, cancelled: bool) -> StageOutput;
 }
 
 /// Runs every scene of `config`. Blocking; parallel inside a scene.
@@ -107,30 +125,111 @@ fn run_scene(config: &RunConfig, scene: &Scene, sink: &dyn Sink, cancel: &Cancel
     let Some(params) = config.params_for(&scene.name) else {
         return outcome;
     };
+    let log = |level, message: String| sink.emit(Event::Log { level, scene: scene.name.clone(), message });
     if scene.frames.is_empty() {
-        outcome.error = Some(format!(
+        let e = format!(
             "scene '{}' is named in the config but {} holds no such folder with mesh files",
             scene.name,
             config.data_root().display()
-        ));
-        sink.emit(Event::Log { level: LogLevel::Error, scene: scene.name.clone(), message: outcome.error.clone().unwrap_or_default() });
+        );
+        log(LogLevel::Error, e.clone());
+        outcome.error = Some(e);
         return outcome;
     }
-    let mut errors = Vec::new();
+    let out_root = config.out_root();
+    let mut stages: Vec<Box<dyn FrameStage + '_>> = Vec::new();
     if let Some(bg) = params.basic_geometry.as_ref().filter(|b| b.compute) {
-        let out = basic_geometry::run(scene, bg, config.out_root(), sink, cancel);
-        outcome.artifacts.extend(out.artifacts);
-        errors.extend(out.errors);
-        outcome.cancelled |= out.cancelled;
-    } else {
-        sink.emit(Event::Log {
-            level: LogLevel::Warn,
-            scene: scene.name.clone(),
-            message: "nothing to compute for this scene (every analysis is off)".into(),
-        });
+        stages.push(Box::new(BasicGeometryStage::new(scene, bg, out_root, sink)));
+    }
+    let reeb = params.reeb.as_ref().filter(|r| r.compute);
+    if let Some(rp) = reeb {
+        match ReebStage::new(scene, rp, out_root, sink) {
+            Ok(stage) => stages.push(Box::new(stage)),
+            Err(e) => {
+                log(LogLevel::Error, e.clone());
+                outcome.error = Some(e);
+                return outcome;
+            }
+        }
+    }
+    let graph_analysis = graph_stage::GraphAnalysis::requested(params);
+    if stages.is_empty() && graph_analysis.is_none() {
+        log(LogLevel::Warn, "nothing to compute for this scene (every analysis is off)".into());
+        return outcome;
+    }
+
+    let mut errors = Vec::new();
+    if !stages.is_empty() {
+        let (read_errors, cancelled) = run_frames(scene, &stages, sink, cancel);
+        errors.extend(read_errors);
+        outcome.cancelled = cancelled;
+        for stage in stages {
+            let out = stage.finish(cancelled);
+            outcome.artifacts.extend(out.artifacts);
+            errors.extend(out.errors);
+        }
+    }
+    if let Some(analysis) = graph_analysis {
+        if cancel.is_cancelled() {
+            outcome.cancelled = true;
+        } else {
+            let out = analysis.run(scene, out_root, sink);
+            outcome.artifacts.extend(out.artifacts);
+            errors.extend(out.errors);
+        }
     }
     if !errors.is_empty() {
         outcome.error = Some(errors.join("; "));
     }
     outcome
+}
+
+/// Reads every frame once (in parallel) and hands it to every stage.
+/// Returns the read errors and whether the run was cancelled before all
+/// frames were done.
+fn run_frames(scene: &Scene, stages: &[Box<dyn FrameStage + '_>], sink: &dyn Sink, cancel: &CancelToken) -> (Vec<String>, bool) {
+    let total = scene.frames.len() as u64;
+    for s in stages {
+        sink.emit(Event::StageStarted { scene: scene.name.clone(), stage: s.name().into(), total });
+    }
+    let done = AtomicU64::new(0);
+    let errors = Mutex::new(Vec::new());
+    (0..scene.frames.len()).into_par_iter().for_each(|i| {
+        if cancel.is_cancelled() {
+            return;
+        }
+        let mesh = dynmesh_meshio::read_mesh(&scene.frames[i]).map_err(|e| e.to_string());
+        if let Err(e) = &mesh {
+            sink.emit(Event::Log { level: LogLevel::Error, scene: scene.name.clone(), message: e.clone() });
+            match errors.lock() {
+                Ok(mut g) => g.push((i, e.clone())),
+                Err(p) => p.into_inner().push((i, e.clone())),
+            }
+        }
+        for s in stages {
+            s.on_frame(i, mesh.as_ref().map_err(String::as_str));
+        }
+        let d = done.fetch_add(1, Ordering::SeqCst) + 1;
+        for s in stages {
+            sink.emit(Event::Progress { scene: scene.name.clone(), stage: s.name().into(), done: d, total });
+        }
+    });
+    let finished = done.load(Ordering::SeqCst);
+    let cancelled = finished < total;
+    if cancelled {
+        sink.emit(Event::Log {
+            level: LogLevel::Warn,
+            scene: scene.name.clone(),
+            message: format!("cancelled: {} of {total} frames were not processed; the results hold the others", total - finished),
+        });
+    }
+    for s in stages {
+        sink.emit(Event::StageFinished { scene: scene.name.clone(), stage: s.name().into() });
+    }
+    let mut errors = match errors.into_inner() {
+        Ok(e) => e,
+        Err(p) => p.into_inner(),
+    };
+    errors.sort_by_key(|(i, _)| *i);
+    (errors.into_iter().map(|(_, e)| e).collect(), cancelled)
 }
