@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import os
+import re
 import posixpath
 import tempfile
 import time
@@ -24,7 +25,11 @@ from .v1 import sessions_pb2_grpc as pb_grpc
 DEFAULT_ADDR = "127.0.0.1:50051"
 
 #: The CSV file of each table (the spec's result tree).
-TABLE_FILES = {"Basic_Geometry": "features_computed.csv"}
+TABLE_FILES = {
+    "Basic_Geometry": "features_computed.csv",
+    "Graph_time_analysis": "graph_time_analysis.csv",
+    "Graph_analysis": "graph_similarity.csv",
+}
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -33,17 +38,45 @@ def _abs(p: PathLike) -> str:
     return os.path.abspath(os.fspath(p))
 
 
+#: The spec's ``run_pipeline`` keywords of the ``Reeb_Graph`` block
+#: (``compute_reeb``, ``reeb_scalar``, ``bins`` and the scalar-field arguments).
+REEB_KEYWORDS = (
+    "compute_reeb",
+    "time_graph_analysis",
+    "reeb_scalar",
+    "bins",
+    "reeb_method",
+    "equalize_histogram",
+    "geodesic_solver",
+    "source_idx",
+    "sink_idx",
+    "vertex_ref_index",
+    "nu",
+    "lengthscale",
+    "t",
+    "fields",
+    "n",
+    "k_eigen",
+    "source_follow",
+)
+#: The spec's ``run_pipeline`` keywords of the ``Graph_similarity`` block.
+GRAPH_SIMILARITY_KEYWORDS = ("graph_sim", "graph_metrics")
+
+
 def build_config(
     path_str: PathLike,
     *,
     compute_basicGeo: bool = True,
     metrics: Union[str, Sequence[str]] = "all",
     plot_basicGeo: bool = True,
-    **sections: Mapping[str, Any],
+    **keywords: Any,
 ) -> str:
     """The YAML config text of ``Client.run_pipeline`` (the spec's format):
     ``Data.path_str`` is the absolute ``path_str``, a ``Basic_Geometry``
-    section from the keywords, and one section per extra keyword (a dict)."""
+    section from the keywords, ``Reeb_Graph`` / ``Graph_similarity`` sections
+    from the spec's flat keywords (``compute_reeb=True, reeb_scalar='geodesic',
+    bins=30, vertex_ref_index=[4896], graph_sim=True, ...``), and one section
+    per extra keyword given as a dict (``Functional_Map={...}``)."""
     if isinstance(metrics, str):
         metrics_value: Any = metrics
     else:
@@ -56,16 +89,32 @@ def build_config(
             "metrics": metrics_value,
         },
     }
-    for name, section in sections.items():
+    reeb = {k: keywords.pop(k) for k in REEB_KEYWORDS if k in keywords}
+    graph_sim = {k: keywords.pop(k) for k in GRAPH_SIMILARITY_KEYWORDS if k in keywords}
+    for name, block in (("Reeb_Graph", reeb), ("Graph_similarity", graph_sim)):
+        if block:
+            doc[name] = _plain(block)
+    for name, section in keywords.items():
         if not isinstance(section, Mapping):
             raise TypeError(
-                f"run_pipeline: keyword {name!r} must be a config section given as a dict "
+                f"run_pipeline: unknown keyword {name!r}; a config section must be given as a dict "
                 f"(e.g. {name}={{...}}), got {type(section).__name__}"
             )
         if name in doc:
             raise TypeError(f"run_pipeline: section {name!r} is built from the keywords")
-        doc[name] = dict(section)
+        doc[name] = _plain(dict(section))
     return _yaml.dump(doc)
+
+
+def _plain(v: Any) -> Any:
+    """Tuples and numpy values as plain lists and numbers, for the YAML text."""
+    if isinstance(v, Mapping):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if hasattr(v, "tolist"):
+        return _plain(v.tolist())
+    return v
 
 
 class Client:
@@ -144,7 +193,7 @@ class Client:
         batch: bool = False,
         label: Optional[str] = None,
         request_id: Optional[str] = None,
-        **sections: Mapping[str, Any],
+        **keywords: Any,
     ) -> "Session":
         """Starts an analysis session, as the spec's ``run_pipeline``.
 
@@ -161,7 +210,7 @@ class Client:
             compute_basicGeo=compute_basicGeo,
             metrics=metrics,
             plot_basicGeo=plot_basicGeo,
-            **sections,
+            **keywords,
         )
         req = pb.CreateAnalysisRequest(
             config_yaml=yaml_text,
@@ -406,6 +455,28 @@ class Session:
             (path,) = found.values()
             return parse_csv(self.fetch_bytes(path))
         return {s: parse_csv(self.fetch_bytes(p)) for s, p in sorted(found.items())}
+
+    def reeb_graphs(self, scene: Optional[str] = None) -> list[Any]:
+        """The session's Reeb graphs (``<scene>/Reeb_Graphs/Reeb_T*.json``) in
+        frame order, as ``networkx`` graphs when networkx is importable, else
+        as the node-link dicts. ``scene`` is needed when the session has
+        several scenes."""
+        import json
+
+        paths = [a.path for a in self.artifact_infos() if re.search(r"/Reeb_Graphs/Reeb_T\d+\.json$", a.path)]
+        scenes = sorted({p.split("/")[-3] for p in paths})
+        if scene is None:
+            if len(scenes) > 1:
+                raise KeyError(f"session {self.id}: graphs of several scenes {scenes}; pass scene=")
+        else:
+            paths = [p for p in paths if p.split("/")[-3] == scene]
+        paths.sort(key=lambda p: int(re.search(r"Reeb_T(\d+)\.json$", p).group(1)))
+        docs = [json.loads(self.fetch_bytes(p)) for p in paths]
+        try:
+            import networkx as nx
+        except ImportError:
+            return docs
+        return [nx.node_link_graph(d, edges="links" if "links" in d else "edges") for d in docs]
 
     def _table_files(self, table: str) -> dict[str, str]:
         """{scene: artifact path} of the table's CSV."""
