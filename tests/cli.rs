@@ -214,18 +214,89 @@ fn reeb_run_writes_graphs_fields_time_analysis_and_similarity() {
 
 #[test]
 fn reeb_parameter_errors_name_the_parameter() {
-    let d = tree(&[("scene1", &[(0, "model_0.obj")])]);
+    let d = tree(&[("scene1", &[(0, "model_0.obj"), (1, "model_1.obj")])]);
     for (args, needle) in [
         ("reeb_scalar: 'geodesic'\n  vertex_ref_index: [7000]", "vertex_ref_index"),
         ("reeb_scalar: 'no_such_field'", "no_such_field"),
         ("reeb_scalar: 'harmonic'\n  source_idx: 'somewhere'", "Reeb_Graph.source_idx"),
         ("reeb_scalar: 'geodesic'\n  bins: 0", "Reeb_Graph.bins"),
-        ("reeb_scalar: 'geodesic'\n  source_follow: 'map'", "source_follow"),
+        ("reeb_scalar: 'geodesic'\n  source_follow: 'map'", "FMV_T0001_T0000.npy"),
+        ("reeb_scalar: 'normal_displacement'", "FMV_T0001_T0000.npy"),
     ] {
         let yaml = format!("Data: {{path_str: './Mesh_models'}}\nReeb_Graph:\n  compute_reeb: True\n  {args}\n");
         std::fs::write(d.path().join("bad.yaml"), &yaml).unwrap();
         let o = dynmesh().args(["run", "--config"]).arg(d.path().join("bad.yaml")).output().unwrap();
         assert!(!o.status.success(), "{yaml}");
         assert!(stderr(&o).contains(needle), "{needle}: {}", stderr(&o));
+    }
+}
+
+/// Frame 0: an icosphere; frame 1: the same sphere inflated by 5 % with its
+/// vertices shuffled, and the point-to-point map between them in the spec's
+/// `Transform_Matrices/FMV_T0001_T0000.npy`. Returns (tree, perm) where new
+/// vertex j is old vertex perm[j].
+fn mapped_spheres() -> (tempfile::TempDir, Vec<u32>) {
+    let d = tempfile::tempdir().unwrap();
+    let s = dynmesh_mesh::shapes::icosphere(3, 1.0);
+    let n = s.n_vertices() as u32;
+    let perm: Vec<u32> = (0..n).map(|j| (j * 7 + 3) % n).collect();
+    let mut inverse = vec![0u32; n as usize];
+    for (j, &o) in perm.iter().enumerate() {
+        inverse[o as usize] = j as u32;
+    }
+    let moved = dynmesh_mesh::TriMesh::new(
+        perm.iter().map(|&o| s.vertices()[o as usize].map(|c| c * 1.05)).collect(),
+        s.faces().iter().map(|f| f.map(|v| inverse[v as usize])).collect(),
+    )
+    .unwrap();
+    let scene = d.path().join("Mesh_models/cell");
+    std::fs::create_dir_all(&scene).unwrap();
+    dynmesh_meshio::write_mesh(&scene.join("t_0.obj"), &s).unwrap();
+    dynmesh_meshio::write_mesh(&scene.join("t_1.obj"), &moved).unwrap();
+    let maps = d.path().join("Results/cell/Transform_Matrices");
+    std::fs::create_dir_all(&maps).unwrap();
+    let map: Vec<i64> = perm.iter().map(|&v| i64::from(v)).collect();
+    dynmesh_report::npy::write_npy_i64(&maps.join("FMV_T0001_T0000.npy"), &[map.len()], &map).unwrap();
+    (d, perm)
+}
+
+fn read_field(path: &Path) -> Vec<f64> {
+    match dynmesh_report::npy::read_npy(path).unwrap() {
+        dynmesh_report::npy::NpyArray::F64 { data, .. } => data,
+        other => panic!("{}: {other:?}", path.display()),
+    }
+}
+
+#[test]
+fn source_follow_carries_the_first_frames_vertex_through_the_map() {
+    let (d, perm) = mapped_spheres();
+    let yaml = "Data: {path_str: './Mesh_models'}\nReeb_Graph:\n  compute_reeb: True\n  reeb_scalar: 'geodesic'\n  geodesic_solver: 'dijkstra'\n  vertex_ref_index: [5]\n  source_follow: 'map'\n  bins: 8\n";
+    std::fs::write(d.path().join("c.yaml"), yaml).unwrap();
+    let o = dynmesh().args(["run", "--config"]).arg(d.path().join("c.yaml")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let f0 = read_field(&d.path().join("Results/cell/Reeb_Graphs/Scalar_T0000.npy"));
+    let f1 = read_field(&d.path().join("Results/cell/Reeb_Graphs/Scalar_T0001.npy"));
+    assert_eq!(f0[5], 0.0);
+    let carried = perm.iter().position(|&o| o == 5).unwrap();
+    assert_ne!(carried, 5);
+    assert_eq!(f1[carried], 0.0, "frame 1 starts from the same material point");
+    // Same material point, same (scaled) distances.
+    for (j, &o) in perm.iter().enumerate() {
+        assert!((f1[j] - 1.05 * f0[o as usize]).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn normal_displacement_measures_the_protrusion_through_the_map() {
+    let (d, _) = mapped_spheres();
+    let yaml = "Data: {path_str: './Mesh_models'}\nReeb_Graph:\n  compute_reeb: True\n  reeb_scalar: 'normal_displacement'\n  bins: 4\n";
+    std::fs::write(d.path().join("c.yaml"), yaml).unwrap();
+    let o = dynmesh().args(["run", "--config"]).arg(d.path().join("c.yaml")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let f0 = read_field(&d.path().join("Results/cell/Reeb_Graphs/Scalar_T0000.npy"));
+    assert!(f0.iter().all(|&v| v == 0.0), "the first frame has no previous one");
+    let f1 = read_field(&d.path().join("Results/cell/Reeb_Graphs/Scalar_T0001.npy"));
+    for v in f1 {
+        assert!((v - 0.05).abs() < 2e-3, "{v}");
     }
 }

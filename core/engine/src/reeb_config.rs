@@ -215,14 +215,6 @@ impl Cx {
                 expected: valid(),
                 found: format!("unknown scalar field '{name}'"),
             }),
-            Ok(dynmesh_reeb::FieldName::NormalDisplacement) => Err(ConfigError::Invalid {
-                source_name: self.source_name.clone(),
-                field: f.to_string(),
-                expected: "a field this version can compute: normal_displacement needs the point-to-point maps of the \
-                           Functional_Map analysis, which is not implemented yet"
-                    .into(),
-                found: "'normal_displacement'".into(),
-            }),
             Ok(_) => Ok(()),
         }
     }
@@ -429,4 +421,93 @@ enum ListMeaning {
     PerFrameSources,
     /// A flat list is one vertex set for every mesh (`vertex_ref_index`).
     SameSet,
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::config::RunConfig;
+
+    fn reeb(block: &str) -> Result<ReebParams, ConfigError> {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(d.path().join("M")).unwrap();
+        let yaml = format!("Data: {{path_str: M}}\nReeb_Graph:\n{block}\n");
+        RunConfig::from_yaml_str(&yaml, d.path(), false, "c.yaml").map(|c| c.params_for("s").unwrap().reeb.clone().unwrap())
+    }
+
+    #[test]
+    fn spec_example_block_and_defaults() {
+        let p = reeb("  compute_reeb: True\n  time_graph_analysis: True\n  reeb_scalar: 'geodesic'\n  bins: 30\n  scalar_args:\n    vertex_ref_index: [4896]").unwrap();
+        assert!(p.compute && p.time_analysis);
+        assert_eq!(p.vertex_ref, Some(VertexChoice::Every(vec![4896])));
+        assert_eq!((p.bins, p.method, p.geodesic_solver), (30, ReebMethod::Binned, GeodesicSolverChoice::Heat));
+        let p = reeb("  compute_reeb: True").unwrap();
+        assert_eq!(p.scalar, "geodesic");
+        assert_eq!(p.vertex_ref, None);
+    }
+
+    #[test]
+    fn every_vertex_option_form_parses() {
+        let src = |v: &str| reeb(&format!("  reeb_scalar: heat_diffusion\n  source_idx: {v}")).unwrap().source.unwrap();
+        assert_eq!(src("3"), VertexChoice::Every(vec![3]));
+        assert_eq!(src("'mass_center'"), VertexChoice::MassCenter);
+        assert_eq!(src("'precomputed'"), VertexChoice::Precomputed);
+        assert_eq!(src("[0, None, 3]"), VertexChoice::PerFrame(vec![Some(vec![0]), None, Some(vec![3])]));
+        assert_eq!(src("[0, null, [3, 4]]"), VertexChoice::PerFrame(vec![Some(vec![0]), None, Some(vec![3, 4])]));
+        let pairs = reeb("  reeb_scalar: harmonic\n  source_idx: [[1, 2], None]").unwrap();
+        assert_eq!(pairs.source, Some(VertexChoice::PerFrame(vec![Some(vec![1, 2]), None])));
+        let h = reeb("  reeb_scalar: harmonic\n  source_idx: 1\n  sink_idx: 9").unwrap();
+        assert_eq!((h.source, h.sink), (Some(VertexChoice::Every(vec![1])), Some(VertexChoice::Every(vec![9]))));
+        let refs = |v: &str| reeb(&format!("  vertex_ref_index: {v}")).unwrap().vertex_ref.unwrap();
+        assert_eq!(refs("[0, 1, 2]"), VertexChoice::Every(vec![0, 1, 2]), "a flat list is one set for every mesh");
+        assert_eq!(refs("[[0, 1], None, [2]]"), VertexChoice::PerFrame(vec![Some(vec![0, 1]), None, Some(vec![2])]));
+        assert_eq!(refs("'mass_center'"), VertexChoice::MassCenter);
+    }
+
+    #[test]
+    fn field_parameters_and_their_errors() {
+        let p = reeb("  reeb_scalar: matern_kernel\n  nu: 0.15\n  lengthscale: 1.0\n  source_idx: 2\n  equalize_histogram: False").unwrap();
+        assert_eq!((p.nu, p.lengthscale, p.equalize), (0.15, 1.0, Some(false)));
+        let p = reeb("  reeb_scalar: heat_diffusion\n  t: 0.5").unwrap();
+        assert_eq!(p.t, HeatTimeChoice::Fixed(0.5));
+        assert_eq!(reeb("  reeb_scalar: heat_diffusion\n  t: 'auto'").unwrap().t, HeatTimeChoice::Auto);
+        assert_eq!(reeb("  reeb_scalar: lb_eigen_3").unwrap().scalar, "lb_eigen_3");
+        assert_eq!(reeb("  reeb_scalar: multi_pca\n  fields: [x, mean_curvature]").unwrap().fields, vec!["x", "mean_curvature"]);
+        for (block, field) in [
+            ("  reeb_scalar: nope", "Reeb_Graph.reeb_scalar"),
+            ("  reeb_scalar: multi_pca", "Reeb_Graph.fields"),
+            ("  reeb_scalar: multi_pca\n  fields: [x, nope]", "Reeb_Graph.fields[1]"),
+            ("  geodesic_solver: fast", "Reeb_Graph.geodesic_solver"),
+            ("  bins: 0", "Reeb_Graph.bins"),
+            ("  t: -1", "Reeb_Graph.t"),
+            ("  nu: 0", "Reeb_Graph.nu"),
+            ("  reeb_method: smooth", "Reeb_Graph.reeb_method"),
+            ("  vertex_ref_index: [-1]", "Reeb_Graph.vertex_ref_index[0]"),
+            ("  source_idx: [0, 'x']", "Reeb_Graph.source_idx[1]"),
+            ("  vertex_ref_index: [1]\n  scalar_args: {vertex_ref_index: [2]}", "Reeb_Graph.scalar_args.vertex_ref_index"),
+            ("  compute_reb: True", "Reeb_Graph.compute_reb"),
+        ] {
+            let e = reeb(block).unwrap_err();
+            assert_eq!(e.field(), Some(field), "{block}: {e}");
+        }
+    }
+
+    #[test]
+    fn graph_similarity_block() {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(d.path().join("M")).unwrap();
+        let parse = |b: &str| {
+            RunConfig::from_yaml_str(&format!("Data: {{path_str: M}}\nGraph_similarity:\n{b}\n"), d.path(), false, "c.yaml")
+                .map(|c| c.params_for("s").unwrap().graph_similarity.clone().unwrap())
+        };
+        let all = parse("    graph_sim: True\n    graph_metrics: all").unwrap();
+        assert!(all.compute);
+        assert_eq!(all.metrics.len(), 7);
+        assert_eq!(all.metrics.last().map(String::as_str), Some("extended_persistence_bottleneck"));
+        let some = parse("    graph_sim: True\n    graph_metrics: [spectral_laplacian, degree_wasserstein]").unwrap();
+        assert_eq!(some.metrics, vec!["spectral_laplacian", "degree_wasserstein"]);
+        let e = parse("    graph_sim: True\n    graph_metrics: [spectral]").unwrap_err();
+        assert_eq!(e.field(), Some("Graph_similarity.graph_metrics[0]"));
+    }
 }

@@ -7,6 +7,16 @@
 //! (and shorter lists) filled with the documented defaults, and
 //! `'precomputed'` files (`sources.npy`, `source_sink.npy`, `vert_ref_geo.npy`
 //! in `<out>/<scene>/`; the defaults when a file is missing, as the spec says).
+//!
+//! Two options use the point-to-point maps between consecutive frames,
+//! `<out>/<scene>/Transform_Matrices/FMV_T0001_T0000.npy` (entry j = the
+//! vertex of frame 0 matched to vertex j of frame 1, the spec's format):
+//! `normal_displacement`, and `source_follow: 'map'`, which carries the
+//! vertices chosen for the first frame to every later frame (a vertex goes to
+//! the lowest-numbered vertex of the next frame matched to it; when none is,
+//! to the vertex whose match lies nearest to it). The Functional_Map
+//! analysis that writes these maps is not implemented in this version; maps
+//! from the Python toolbox (or any other source) in that folder are used.
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -50,7 +60,18 @@ pub(crate) struct ReebStage<'a> {
     sink: &'a dyn Sink,
     /// Per-frame entries of the precomputed file, when one is used and exists.
     precomputed: Option<Vec<Option<Vec<u32>>>>,
+    /// `source_follow: 'map'`: the vertices of every frame, carried from the first.
+    followed: Option<Vec<Followed>>,
     done: Mutex<Done>,
+}
+
+/// The vertices a field starts from in one frame.
+#[derive(Debug, Clone, PartialEq)]
+struct Followed {
+    sources: Vec<u32>,
+    refs: Vec<u32>,
+    /// harmonic (source, sink).
+    pair: (u32, u32),
 }
 
 #[derive(Default)]
@@ -63,11 +84,6 @@ impl<'a> ReebStage<'a> {
     /// Checks the parameters that do not depend on a frame, and reads a
     /// precomputed vertex file if one is asked for.
     pub(crate) fn new(scene: &'a Scene, params: &'a ReebParams, out_root: &'a Path, sink: &'a dyn Sink) -> Result<Self, String> {
-        if params.source_follow_map {
-            return Err("Reeb_Graph.source_follow: 'map' carries vertices through the point-to-point maps of the \
-                        Functional_Map analysis, which is not implemented yet in this version"
-                .into());
-        }
         fields::check_name(params)?;
         let which = match fields::base_name(&params.scalar) {
             "harmonic" => Some(Precomputed::SourceSink),
@@ -102,7 +118,36 @@ impl<'a> ReebStage<'a> {
                 });
             }
         }
-        Ok(Self { scene, params, out_root, sink, precomputed, done: Mutex::new(Done::default()) })
+        let mut stage = Self { scene, params, out_root, sink, precomputed, followed: None, done: Mutex::new(Done::default()) };
+        if params.source_follow_map {
+            stage.followed = Some(stage.follow()?);
+        }
+        Ok(stage)
+    }
+
+    /// `source_follow: 'map'`: the first frame's vertices, carried frame by frame.
+    fn follow(&self) -> Result<Vec<Followed>, String> {
+        let read = |i: usize| dynmesh_meshio::read_mesh(&self.scene.frames[i]).map_err(|e| e.to_string());
+        let first_mesh = read(0)?;
+        let mut current = self.vertices_for(0, &first_mesh);
+        let mut out = vec![current.clone()];
+        let mut previous_mesh = Some(first_mesh);
+        for t in 1..self.scene.frames.len() {
+            let map = read_map(&map_path(self.out_root, &self.scene.name, t), None)
+                .map_err(|e| format!("Reeb_Graph.source_follow: 'map': {e}"))?;
+            let prev = match previous_mesh.take() {
+                Some(m) => m,
+                None => read(t - 1)?,
+            };
+            let carry = |v: u32| carry_vertex(v, &map, prev.vertices());
+            current = Followed {
+                sources: current.sources.iter().map(|&v| carry(v)).collect(),
+                refs: current.refs.iter().map(|&v| carry(v)).collect(),
+                pair: (carry(current.pair.0), carry(current.pair.1)),
+            };
+            out.push(current.clone());
+        }
+        Ok(out)
     }
 
     /// The vertices an option gives frame `i`; `default` for holes.
@@ -118,23 +163,37 @@ impl<'a> ReebStage<'a> {
         }
     }
 
-    fn frame(&self, i: usize, mesh: &TriMesh) -> Result<(), String> {
+    /// The vertices frame `i` starts from, from the config's options.
+    fn vertices_for(&self, i: usize, mesh: &TriMesh) -> Followed {
         let p = self.params;
-        let n = mesh.n_vertices();
-        let last = u32::try_from(n.saturating_sub(1)).unwrap_or(u32::MAX);
+        let last = u32::try_from(mesh.n_vertices().saturating_sub(1)).unwrap_or(u32::MAX);
         let sources = self.resolve(p.source.as_ref(), i, mesh, &[0]);
         let refs = self.resolve(p.vertex_ref.as_ref(), i, mesh, &[0]);
         // harmonic: [source, sink] pairs per mesh, or source_idx + sink_idx.
-        let (h_source, h_sink) = match (&p.source, &p.sink) {
-            (Some(VertexChoice::PerFrame(_)) | Some(VertexChoice::Precomputed), _) if sources.len() == 2 => (sources[0], sources[1]),
+        let pair = match &p.source {
+            Some(VertexChoice::PerFrame(_)) | Some(VertexChoice::Precomputed) if sources.len() == 2 => (sources[0], sources[1]),
             _ => {
                 let sink = self.resolve(p.sink.as_ref(), i, mesh, &[last]);
                 let source = if p.source.is_some() { sources.first().copied().unwrap_or(0) } else { 0 };
                 (source, sink.first().copied().unwrap_or(last))
             }
         };
+        Followed { sources, refs, pair }
+    }
+
+    fn frame(&self, i: usize, mesh: &TriMesh) -> Result<(), String> {
+        let p = self.params;
+        let v = match self.followed.as_ref().and_then(|f| f.get(i)) {
+            Some(f) => f.clone(),
+            None => self.vertices_for(i, mesh),
+        };
+        let (sources, refs, (h_source, h_sink)) = (v.sources, v.refs, v.pair);
         let field = fields::build(p, &sources, &refs, h_source, h_sink)?;
-        let result = dynmesh_reeb::compute_field(mesh, &field).map_err(|e| e.to_string())?;
+        let result = if matches!(field, dynmesh_reeb::ScalarField::NormalDisplacement) {
+            self.normal_displacement(i, mesh)?
+        } else {
+            dynmesh_reeb::compute_field(mesh, &field).map_err(|e| e.to_string())?
+        };
         for w in &result.notes {
             self.sink.emit(Event::Log { level: LogLevel::Warn, scene: self.scene.name.clone(), message: format!("{}: {w}", self.scene.frame_name(i)) });
         }
@@ -183,6 +242,73 @@ impl<'a> ReebStage<'a> {
         }
         Ok(())
     }
+}
+
+impl ReebStage<'_> {
+    /// `normal_displacement` of frame `i` against frame `i − 1` (0 on the first frame).
+    fn normal_displacement(&self, i: usize, mesh: &TriMesh) -> Result<dynmesh_reeb::FieldResult, String> {
+        if i == 0 {
+            return Ok(dynmesh_reeb::FieldResult {
+                values: vec![0.0; mesh.n_vertices()],
+                solver_used: None,
+                notes: vec!["normal_displacement: the first frame has no previous frame; its field is 0".into()],
+            });
+        }
+        let map = read_map(&map_path(self.out_root, &self.scene.name, i), Some(mesh.n_vertices()))
+            .map_err(|e| format!("Reeb_Graph.reeb_scalar: 'normal_displacement': {e}"))?;
+        let previous = dynmesh_meshio::read_mesh(&self.scene.frames[i - 1]).map_err(|e| e.to_string())?;
+        let values = dynmesh_reeb::normal_displacement(mesh, &previous, &map).map_err(|e| e.to_string())?;
+        Ok(dynmesh_reeb::FieldResult { values, solver_used: None, notes: Vec::new() })
+    }
+}
+
+/// The spec's point-to-point map from frame `t` to frame `t − 1`.
+fn map_path(out_root: &Path, scene: &str, t: usize) -> PathBuf {
+    out_root.join(scene).join("Transform_Matrices").join(format!("FMV_T{t:04}_T{:04}.npy", t.saturating_sub(1)))
+}
+
+/// Reads a point-to-point map (`n_vertices` entries when given).
+fn read_map(path: &Path, n_vertices: Option<usize>) -> Result<Vec<u32>, String> {
+    if !path.exists() {
+        return Err(format!(
+            "needs the point-to-point map {} (written by the Functional_Map analysis, which is not implemented \
+             in this version, or by the Python toolbox)",
+            path.display()
+        ));
+    }
+    let array = dynmesh_report::npy::read_npy(path).map_err(|e| e.to_string())?;
+    let values = array.as_i64().ok_or_else(|| format!("{}: expected an integer array, found {}", path.display(), array.dtype_name()))?;
+    if array.shape().len() != 1 || n_vertices.is_some_and(|n| n != values.len()) {
+        return Err(format!(
+            "{}: expected one entry per vertex ({}), found shape {:?}",
+            path.display(),
+            n_vertices.map(|n| n.to_string()).unwrap_or_else(|| "1-D".into()),
+            array.shape()
+        ));
+    }
+    values
+        .iter()
+        .map(|&v| u32::try_from(v).map_err(|_| format!("{}: entry {v} is not a vertex index", path.display())))
+        .collect()
+}
+
+/// Where vertex `v` of the previous frame goes in the next one, through
+/// `map` (next vertex j ↦ previous vertex `map[j]`): the lowest j with
+/// `map[j] == v`, else the j whose match is nearest to `v`.
+fn carry_vertex(v: u32, map: &[u32], previous: &[[f64; 3]]) -> u32 {
+    if let Some(j) = map.iter().position(|&m| m == v) {
+        return j as u32;
+    }
+    let Some(p) = previous.get(v as usize) else { return 0 };
+    let d2 = |m: u32| previous.get(m as usize).map_or(f64::INFINITY, |q| (0..3).map(|k| (q[k] - p[k]).powi(2)).sum::<f64>());
+    let mut best = (f64::INFINITY, 0u32);
+    for (j, &m) in map.iter().enumerate() {
+        let d = d2(m);
+        if d < best.0 {
+            best = (d, j as u32);
+        }
+    }
+    best.1
 }
 
 impl FrameStage for ReebStage<'_> {
@@ -254,5 +380,95 @@ mod fields {
             fields: (!p.fields.is_empty()).then(|| p.fields.clone()),
         };
         ScalarField::from_name(&p.scalar, &params).map_err(|e| format!("Reeb_Graph.reeb_scalar: {e}"))
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::progress::CollectingSink;
+    use crate::reeb_config::ReebParams;
+
+    fn scene(dir: &Path, frames: usize) -> Scene {
+        Scene { name: "s".into(), dir: dir.to_path_buf(), frames: (0..frames).map(|i| dir.join(format!("f{i}.obj"))).collect() }
+    }
+
+    fn params(scalar: &str, source: Option<VertexChoice>, sink: Option<VertexChoice>, refs: Option<VertexChoice>) -> ReebParams {
+        ReebParams { compute: true, scalar: scalar.into(), source, sink, vertex_ref: refs, ..ReebParams::default() }
+    }
+
+    #[test]
+    fn every_vertex_option_form_resolves_per_frame() {
+        let d = tempfile::tempdir().unwrap();
+        let sc = scene(d.path(), 4);
+        let mesh = dynmesh_mesh::shapes::icosphere(1, 1.0);
+        let last = mesh.n_vertices() as u32 - 1;
+        let sink = CollectingSink::default();
+        let check = |p: ReebParams, expect: &[(Vec<u32>, Vec<u32>, (u32, u32))]| {
+            let stage = ReebStage::new(&sc, &p, d.path(), &sink).unwrap();
+            for (i, e) in expect.iter().enumerate() {
+                let v = stage.vertices_for(i, &mesh);
+                assert_eq!((v.sources, v.refs, v.pair), e.clone(), "{} frame {i}", p.scalar);
+            }
+        };
+        // Defaults: vertex 0; harmonic (0, n−1).
+        check(params("geodesic", None, None, None), &[(vec![0], vec![0], (0, last))]);
+        // An int for every mesh, and 'mass_center'.
+        let mc = dynmesh_reeb::mass_center_vertex(&mesh);
+        check(
+            params("heat_diffusion", Some(VertexChoice::Every(vec![3])), None, Some(VertexChoice::MassCenter)),
+            &[(vec![3], vec![mc], (3, last)), (vec![3], vec![mc], (3, last))],
+        );
+        // Per-mesh lists with None holes; shorter lists take the default.
+        let per = VertexChoice::PerFrame(vec![Some(vec![1]), None, Some(vec![2, 3])]);
+        check(
+            params("heat_diffusion", Some(per.clone()), None, Some(per)),
+            &[
+                (vec![1], vec![1], (1, last)),
+                (vec![0], vec![0], (0, last)),
+                (vec![2, 3], vec![2, 3], (2, 3)),
+                (vec![0], vec![0], (0, last)),
+            ],
+        );
+        // harmonic: source_idx + sink_idx for every mesh, or [source, sink] pairs per mesh.
+        check(
+            params("harmonic", Some(VertexChoice::Every(vec![4])), Some(VertexChoice::Every(vec![7])), None),
+            &[(vec![4], vec![0], (4, 7))],
+        );
+        let pairs = VertexChoice::PerFrame(vec![Some(vec![1, 2]), None]);
+        check(params("harmonic", Some(pairs), None, None), &[(vec![1, 2], vec![0], (1, 2)), (vec![0], vec![0], (0, last))]);
+    }
+
+    #[test]
+    fn precomputed_files_are_read_and_missing_ones_give_the_defaults() {
+        let d = tempfile::tempdir().unwrap();
+        let sc = scene(d.path(), 2);
+        let mesh = dynmesh_mesh::shapes::icosphere(1, 1.0);
+        let sink = CollectingSink::default();
+        let p = params("geodesic", None, None, Some(VertexChoice::Precomputed));
+        let stage = ReebStage::new(&sc, &p, d.path(), &sink).unwrap();
+        assert_eq!(stage.vertices_for(1, &mesh).refs, vec![0]);
+        assert!(sink.events().iter().any(|e| matches!(e, Event::Log { message, .. } if message.contains("vert_ref_geo.npy not found"))));
+
+        std::fs::create_dir_all(d.path().join("s")).unwrap();
+        dynmesh_report::npy::write_npy_i64(&d.path().join("s/vert_ref_geo.npy"), &[2, 2], &[5, 6, 7, 8]).unwrap();
+        let stage = ReebStage::new(&sc, &p, d.path(), &sink).unwrap();
+        assert_eq!(stage.vertices_for(0, &mesh).refs, vec![5, 6]);
+        assert_eq!(stage.vertices_for(1, &mesh).refs, vec![7, 8]);
+        // A frame past the file's end takes the default.
+        assert_eq!(stage.vertices_for(2, &mesh).refs, vec![0]);
+        // heat_diffusion reads sources.npy, not vert_ref_geo.npy.
+        let p = params("heat_diffusion", Some(VertexChoice::Precomputed), None, None);
+        let stage = ReebStage::new(&sc, &p, d.path(), &sink).unwrap();
+        assert_eq!(stage.vertices_for(0, &mesh).sources, vec![0]);
+    }
+
+    #[test]
+    fn carrying_a_vertex_prefers_an_exact_preimage_then_the_nearest_match() {
+        let prev = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
+        assert_eq!(carry_vertex(1, &[2, 1, 1], &prev), 1);
+        // Vertex 1 has no preimage: the next vertex matched nearest to it (vertex 0 or 2, first wins).
+        assert_eq!(carry_vertex(1, &[2, 0], &prev), 0);
     }
 }

@@ -14,7 +14,7 @@ pub enum FieldError {
     UnknownField { name: String, valid: String },
     /// `normal_displacement` needs the point-to-point map from the previous frame.
     #[error(
-        "reeb_scalar: 'normal_displacement' needs the point-to-point (functional) map from the previous frame, which is not available yet"
+        "reeb_scalar: 'normal_displacement' needs the point-to-point map from the previous frame: call `normal_displacement` with it"
     )]
     NeedsFunctionalMap,
     /// A field that needs the Laplace–Beltrami eigenpairs could not get them.

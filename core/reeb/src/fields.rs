@@ -114,8 +114,9 @@ pub enum ScalarField {
     ShapeIndex,
     /// `curvedness`.
     Curvedness,
-    /// `normal_displacement`: needs the previous frame's point-to-point map
-    /// (not available: always [`FieldError::NeedsFunctionalMap`]).
+    /// `normal_displacement`: needs the previous frame and a point-to-point
+    /// map, so [`compute_field`] answers [`FieldError::NeedsFunctionalMap`];
+    /// compute it with [`crate::normal_displacement`].
     NormalDisplacement,
     /// `lb_eigen_n`: the n-th non-trivial Laplace–Beltrami eigenfunction (n ≥ 1).
     LbEigen { n: usize },

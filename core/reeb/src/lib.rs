@@ -22,6 +22,7 @@
 //! - [`adjacency`]: CSR vertex adjacency used by both.
 
 pub mod adjacency;
+pub mod displacement;
 pub mod equalize;
 pub mod error;
 pub mod exact;
@@ -32,6 +33,7 @@ pub mod harmonic;
 mod pca;
 pub mod spectral_fields;
 
+pub use displacement::normal_displacement;
 pub use equalize::equalize_histogram;
 pub use error::{FieldError, ReebError};
 pub use exact::exact_reeb_graph;
