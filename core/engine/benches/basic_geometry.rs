@@ -1,5 +1,8 @@
-//! Bench: the whole Basic_Geometry run (all metrics, CSV + plot) on the 10
-//! bundled camel frames, through `dynmesh_engine::run` as the CLI runs it.
+//! Bench: whole runs on the 10 bundled camel frames, through
+//! `dynmesh_engine::run` as the CLI runs it: Basic_Geometry (all metrics,
+//! table only, then table + plot) and the Reeb part of
+//! `examples/config.yaml` (geodesic from vertex 4896, 30 bins, time graph
+//! analysis and every graph similarity metric).
 //!
 //! `cargo bench -p dynmesh-engine --bench basic_geometry [-- ITERATIONS]`
 
@@ -12,10 +15,13 @@ fn main() {
     let iterations: usize = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(20);
     let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let out = std::env::temp_dir().join(format!("dynmesh-bench-{}", std::process::id()));
-    for (label, plot) in [("table only", false), ("table + plot", true)] {
-        let yaml = format!(
-            "Data: {{path_str: './Mesh_models'}}\nBasic_Geometry: {{compute_basicGeo: True, plot_basicGeo: {plot}, metrics: 'all'}}\n"
-        );
+    let reeb = "Data: {path_str: './Mesh_models'}\nReeb_Graph: {compute_reeb: True, time_graph_analysis: True, reeb_scalar: 'geodesic', bins: 30, scalar_args: {vertex_ref_index: [4896]}}\nGraph_similarity: {graph_sim: True, graph_metrics: all}\n";
+    let cases = [
+        ("Basic_Geometry, table only", "Data: {path_str: './Mesh_models'}\nBasic_Geometry: {compute_basicGeo: True, plot_basicGeo: False, metrics: 'all'}\n".to_string()),
+        ("Basic_Geometry, table + plot", "Data: {path_str: './Mesh_models'}\nBasic_Geometry: {compute_basicGeo: True, plot_basicGeo: True, metrics: 'all'}\n".to_string()),
+        ("Reeb part of examples/config.yaml", reeb.to_string()),
+    ];
+    for (label, yaml) in cases {
         let mut config = match RunConfig::from_yaml_str(&yaml, &examples, false, "bench") {
             Ok(c) => c,
             Err(e) => {
@@ -41,7 +47,7 @@ fn main() {
         }
         times.sort_by(f64::total_cmp);
         println!(
-            "Basic_Geometry, 10 camel frames, {label}, {} threads: min {:.2} ms  median {:.2} ms  max {:.2} ms  ({} runs)",
+            "{label}, 10 camel frames, {} threads: min {:.2} ms  median {:.2} ms  max {:.2} ms  ({} runs)",
             rayon::current_num_threads(),
             times[0],
             times[times.len() / 2],
