@@ -74,6 +74,8 @@ def test_fields_load_in_numpy_and_rows_stream_per_frame(reeb_session):
         assert f.shape == (obj_vertex_count(EXAMPLE_SCENE / f"model_{i}.obj"),)
         assert np.isfinite(f).all() and f.min() == 0.0  # distance 0 at the reference vertex
         assert f[4896] == 0.0
+    scene = s.info(refresh=True).scenes[0]
+    assert (scene.status, scene.frames_done, scene.frames_total) == ("completed", N_FRAMES, N_FRAMES)
     rows = [e for e in events if isinstance(e, MetricRowEvent) and e.table == "Reeb_Graph"]
     assert sorted(r.frame_index for r in rows) == list(range(N_FRAMES))
     assert {"n_nodes", "n_edges", "betti_1"} <= set(rows[0].columns)

@@ -69,7 +69,9 @@ impl GraphAnalysis {
         }
         for (job, rel_dir) in jobs {
             let stage = if job == "time" { "Graph_time_analysis" } else { "Graph_similarity" };
-            sink.emit(Event::StageStarted { scene: scene.name.clone(), stage: stage.into(), total: 1 });
+            // Progress counts graphs (one per frame), like the per-frame stages.
+            let total = graphs.len() as u64;
+            sink.emit(Event::StageStarted { scene: scene.name.clone(), stage: stage.into(), total });
             let result = if job == "time" {
                 write_time_analysis(&graphs, &out_root.join(&rel_dir))
             } else {
@@ -99,7 +101,7 @@ impl GraphAnalysis {
                     out.errors.push(e);
                 }
             }
-            sink.emit(Event::Progress { scene: scene.name.clone(), stage: stage.into(), done: 1, total: 1 });
+            sink.emit(Event::Progress { scene: scene.name.clone(), stage: stage.into(), done: total, total });
             sink.emit(Event::StageFinished { scene: scene.name.clone(), stage: stage.into() });
         }
         out
