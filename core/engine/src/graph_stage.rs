@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 use dynmesh_graph::{GraphMetric, ReebGraph};
 use dynmesh_meshio::natural_cmp;
-use dynmesh_report::{Column, ColumnKind, Row, Series, Table};
+use dynmesh_report::{Column, ColumnKind, Panel, Row, Series, Table};
 
 use crate::config::SceneParams;
 use crate::pipeline::StageOutput;
@@ -150,13 +150,14 @@ pub fn write_time_analysis(graphs: &[(String, ReebGraph)], dir: &Path) -> Result
     let csv = "graph_time_analysis.csv";
     table.write(&dir.join(csv)).map_err(|e| e.to_string())?;
     let x: Vec<f64> = (0..table.rows.len()).map(|i| i as f64).collect();
-    let plots: [(&'static str, &str, &[&str]); 3] = [
+    // Sizes and cycles share a scale: one chart each. The three distances do
+    // not (edit distance ~100, Wasserstein ~0.01): one panel each.
+    let line_plots: [(&'static str, &str, &[&str]); 2] = [
         ("structure.png", "Structural complexity", &["n_nodes", "n_edges"]),
-        ("distances.png", "Change from the previous frame", &["wasserstein_distance", "spectral_laplacian_distance", "graph_edit_distance"]),
         ("cycles_diameter.png", "Cycles and elongation", &["betti_1", "lcc_diameter"]),
     ];
     let mut written = vec![csv];
-    for (file, title, names) in plots {
+    for (file, title, names) in line_plots {
         let series: Vec<Series> = names
             .iter()
             .filter_map(|n| table.column(n).map(|ys| Series::new(*n, x.clone(), ys)))
@@ -164,6 +165,14 @@ pub fn write_time_analysis(graphs: &[(String, ReebGraph)], dir: &Path) -> Result
         dynmesh_report::line_plot(&dir.join(file), title, "frame", "value", &series).map_err(|e| e.to_string())?;
         written.push(file);
     }
+    let distances = "distances.png";
+    let panels: Vec<Panel> = ["wasserstein_distance", "spectral_laplacian_distance", "graph_edit_distance"]
+        .iter()
+        .filter_map(|n| table.column(n).map(|ys| Panel::new(*n, ys)))
+        .collect();
+    dynmesh_report::evolution_summary(&dir.join(distances), "Change from the previous frame", &table.labels(), &panels, &[])
+        .map_err(|e| e.to_string())?;
+    written.push(distances);
     Ok((written, table))
 }
 
@@ -181,11 +190,11 @@ pub fn write_similarity(
     }
     let csv = "graph_similarity.csv";
     table.write(&dir.join(csv)).map_err(|e| e.to_string())?;
-    let x: Vec<f64> = (1..=table.rows.len()).map(|i| i as f64).collect();
-    let series: Vec<Series> =
-        table.columns.iter().filter_map(|c| table.column(&c.name).map(|ys| Series::new(c.name.clone(), x.clone(), ys))).collect();
+    // The metrics have their own scales: one panel each.
+    let panels: Vec<Panel> =
+        table.columns.iter().filter_map(|c| table.column(&c.name).map(|ys| Panel::new(c.name.clone(), ys))).collect();
     let png = "graph_similarity.png";
-    dynmesh_report::line_plot(&dir.join(png), "Graph similarity of consecutive frames", "transition t-1 -> t", "distance", &series)
+    dynmesh_report::evolution_summary(&dir.join(png), "Graph similarity of consecutive frames", &table.labels(), &panels, &[])
         .map_err(|e| e.to_string())?;
     Ok((vec![csv, png], table))
 }
