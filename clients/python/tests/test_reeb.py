@@ -11,7 +11,7 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from dynmesh import DynmeshError, MetricRowEvent, SessionFailedError
+from dynmesh import DynmeshError, MetricRowEvent
 
 from conftest import EXAMPLE_SCENE, N_FRAMES, obj_vertex_count
 
@@ -100,10 +100,8 @@ def test_reeb_config_errors(client):
         client.run_pipeline(path_str="Mesh_models", compute_basicGeo=False, compute_reeb=True, reeb_scalar="nope")
     assert e.value.code == "INVALID_ARGUMENT"
     assert "Reeb_Graph.reeb_scalar" in str(e.value)
-    # An index out of range is only known per frame: the session fails, naming it.
-    s = client.run_pipeline(
-        path_str="Mesh_models", compute_basicGeo=False, compute_reeb=True, vertex_ref_index=[10**6]
-    )
-    with pytest.raises(SessionFailedError) as f:
-        s.wait(timeout=TIMEOUT)
-    assert "vertex_ref_index" in str(f.value)
+    # An index out of range is checked against the frames before the run starts.
+    with pytest.raises(DynmeshError) as e:
+        client.run_pipeline(path_str="Mesh_models", compute_basicGeo=False, compute_reeb=True, vertex_ref_index=[10**6])
+    assert e.value.code == "INVALID_ARGUMENT"
+    assert "Reeb_Graph.vertex_ref_index" in str(e.value) and "model_0.obj" in str(e.value)

@@ -226,7 +226,7 @@ impl RunConfig {
             });
         }
         let out_root = default_out_root(&data_root);
-        Ok(RunConfig {
+        let config = RunConfig {
             source_name: cx.source_name,
             data_root,
             out_root,
@@ -234,7 +234,9 @@ impl RunConfig {
             global,
             per_scene,
             yaml: yaml.to_string(),
-        })
+        };
+        config.check_vertex_indices()?;
+        Ok(config)
     }
 
     /// Absolute `Data.path_str`: the folder of scene folders.

@@ -13,6 +13,7 @@ mod basic_geometry;
 pub mod config;
 pub mod graph_stage;
 pub mod pipeline;
+mod preflight;
 pub mod progress;
 mod reeb_stage;
 pub mod reeb_config;
