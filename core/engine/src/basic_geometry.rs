@@ -130,7 +130,7 @@ impl FrameStage for BasicGeometryStage<'_> {
         r.drain(self.scene, &self.params.metrics, self.sink, true);
     }
 
-    fn finish(self: Box<Self>, _cancelled: bool) -> StageOutput {
+    fn finish(self: Box<Self>) -> StageOutput {
         let (scene, sink) = (self.scene, self.sink);
         let mut release = match self.release.into_inner() {
             Ok(r) => r,

@@ -73,7 +73,7 @@ pub(crate) trait FrameStage: Sync {
     /// the error that made it unreadable (already logged).
     fn on_frame(&self, index: usize, mesh: Result<&TriMesh, &str>);
     /// Called once after the frames (all of them, or those done before a cancel).
-    fn finish(self: Box<Self>, cancelled: bool) -> StageOutput;
+    fn finish(self: Box<Self>) -> StageOutput;
 }
 
 /// Runs every scene of `config`. Blocking; parallel inside a scene.
@@ -164,7 +164,7 @@ fn run_scene(config: &RunConfig, scene: &Scene, sink: &dyn Sink, cancel: &Cancel
         errors.extend(read_errors);
         outcome.cancelled = cancelled;
         for stage in stages {
-            let out = stage.finish(cancelled);
+            let out = stage.finish();
             outcome.artifacts.extend(out.artifacts);
             errors.extend(out.errors);
         }

@@ -328,7 +328,7 @@ impl FrameStage for ReebStage<'_> {
         }
     }
 
-    fn finish(self: Box<Self>, _cancelled: bool) -> StageOutput {
+    fn finish(self: Box<Self>) -> StageOutput {
         let mut done = match self.done.into_inner() {
             Ok(d) => d,
             Err(p) => p.into_inner(),
