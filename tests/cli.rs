@@ -300,3 +300,17 @@ fn normal_displacement_measures_the_protrusion_through_the_map() {
         assert!((v - 0.05).abs() < 2e-3, "{v}");
     }
 }
+
+#[test]
+fn a_rerun_never_mixes_in_graphs_of_frames_it_did_not_write() {
+    let d = tree(&[("scene1", &[(0, "model_0.obj"), (1, "model_1.obj"), (2, "model_2.obj")])]);
+    std::fs::write(d.path().join("config.yaml"), REEB_CONFIG).unwrap();
+    let run = || dynmesh().args(["run", "--config"]).arg(d.path().join("config.yaml")).output().unwrap();
+    assert!(run().status.success());
+    std::fs::remove_file(d.path().join("Mesh_models/scene1/model_2.obj")).unwrap();
+    let o = run();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let graphs = d.path().join("Results/scene1/Reeb_Graphs");
+    assert!(!graphs.join("Reeb_T0002.json").exists() && !graphs.join("Scalar_T0002.npy").exists());
+    assert_eq!(read_csv(&d.path().join("Results/scene1/Graph_time_analysis/graph_time_analysis.csv")).len(), 3);
+}

@@ -118,6 +118,7 @@ impl<'a> ReebStage<'a> {
                 });
             }
         }
+        clear_previous_outputs(&out_root.join(&scene.name).join(REEB_DIR))?;
         let mut stage = Self { scene, params, out_root, sink, precomputed, followed: None, done: Mutex::new(Done::default()) };
         if params.source_follow_map {
             stage.followed = Some(stage.follow()?);
@@ -260,6 +261,22 @@ impl ReebStage<'_> {
         let values = dynmesh_reeb::normal_displacement(mesh, &previous, &map).map_err(|e| e.to_string())?;
         Ok(dynmesh_reeb::FieldResult { values, solver_used: None, notes: Vec::new() })
     }
+}
+
+/// Removes the graphs and fields of an earlier run (`Reeb_T*.json`,
+/// `Scalar_T*.npy`), so the graph analyses after this run never mix in a
+/// frame this run did not write (a frame that failed now, or a scene that
+/// had more frames before). Nothing else in the folder is touched.
+fn clear_previous_outputs(dir: &Path) -> Result<(), String> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let ours = (name.starts_with("Reeb_T") && name.ends_with(".json")) || (name.starts_with("Scalar_T") && name.ends_with(".npy"));
+        if ours && entry.path().is_file() {
+            std::fs::remove_file(entry.path()).map_err(|e| format!("{}: cannot remove the previous run's file: {e}", entry.path().display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// The spec's point-to-point map from frame `t` to frame `t − 1`.
