@@ -292,6 +292,152 @@ impl Cholesky {
     }
 }
 
+impl Cholesky {
+    /// `X = D A⁻¹ D B` for the `m` columns of `b` (`n × m`, column-major,
+    /// overwritten), `D = diag(scale)`: the shift-invert operator of the
+    /// Lanczos solver. The columns are solved eight at a time, interleaved
+    /// row by row (`x[i·8 + c]`), so that every factor entry updates eight
+    /// contiguous values (vectorised); the arithmetic per column is the
+    /// same as in [`Cholesky::solve_many`] up to the summation order of the
+    /// backward substitution. Deterministic.
+    pub(crate) fn solve_scaled_block(&self, b: &mut [f64], m: usize, scale: &[f64]) {
+        const W: usize = 8;
+        let n = self.pattern.n;
+        assert_eq!(b.len(), n * m, "solve_scaled_block: b must hold n·m values");
+        assert_eq!(
+            scale.len(),
+            n,
+            "solve_scaled_block: scale must hold n values"
+        );
+        let SymbolicCholeskyRaw::Simplicial(sym) = self.pattern.symbolic.raw() else {
+            // Not reached (the analysis forces simplicial): the generic path.
+            for col in b.chunks_mut(n) {
+                for (x, s) in col.iter_mut().zip(scale) {
+                    *x *= s;
+                }
+            }
+            self.solve_many(b, m);
+            for col in b.chunks_mut(n) {
+                for (x, s) in col.iter_mut().zip(scale) {
+                    *x *= s;
+                }
+            }
+            return;
+        };
+        let cp = sym.col_ptr();
+        let ri = sym.row_idx();
+        let lv = &self.values;
+        let perm = self.pattern.symbolic.perm();
+        // Row i of the permuted system is row fwd[i] of the original one.
+        let fwd: Vec<usize> = match perm {
+            Some(p) => p.arrays().0.iter().map(|&i| i as usize).collect(),
+            None => (0..n).collect(),
+        };
+        let mut x = vec![[0.0f64; W]; n];
+        faer::traits::pulp::Arch::new().dispatch(BlockSolve {
+            b,
+            m,
+            n,
+            scale,
+            cp,
+            ri,
+            lv,
+            fwd: &fwd,
+            x: &mut x,
+        });
+    }
+}
+
+/// The interleaved substitutions of [`Cholesky::solve_scaled_block`], run
+/// under the best SIMD instruction set of the machine (runtime dispatch).
+struct BlockSolve<'a> {
+    b: &'a mut [f64],
+    m: usize,
+    n: usize,
+    scale: &'a [f64],
+    cp: &'a [u32],
+    ri: &'a [u32],
+    lv: &'a [f64],
+    fwd: &'a [usize],
+    x: &'a mut [[f64; 8]],
+}
+
+impl faer::traits::pulp::WithSimd for BlockSolve<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) {
+        const W: usize = 8;
+        let BlockSolve {
+            b,
+            m,
+            n,
+            scale,
+            cp,
+            ri,
+            lv,
+            fwd,
+            x,
+        } = self;
+        for g0 in (0..m).step_by(W) {
+            let gw = (m - g0).min(W);
+            for (i, xi) in x.iter_mut().enumerate() {
+                let r = fwd[i];
+                let s = scale[r];
+                *xi = [0.0; W];
+                for c in 0..gw {
+                    xi[c] = b[r + (g0 + c) * n] * s;
+                }
+            }
+            // Forward: L y = x (diagonal first in each column).
+            for j in 0..n {
+                let p0 = cp[j] as usize;
+                let p1 = cp[j + 1] as usize;
+                let d = lv[p0];
+                let mut xj = x[j];
+                for v in &mut xj {
+                    *v /= d;
+                }
+                x[j] = xj;
+                for p in p0 + 1..p1 {
+                    let i = ri[p] as usize;
+                    let l = lv[p];
+                    let xi = &mut x[i];
+                    for c in 0..W {
+                        xi[c] -= l * xj[c];
+                    }
+                }
+            }
+            // Backward: Lᵀ z = y.
+            for j in (0..n).rev() {
+                let p0 = cp[j] as usize;
+                let p1 = cp[j + 1] as usize;
+                let d = lv[p0];
+                let mut acc = [0.0f64; W];
+                for p in p0 + 1..p1 {
+                    let i = ri[p] as usize;
+                    let l = lv[p];
+                    let xi = &x[i];
+                    for c in 0..W {
+                        acc[c] += l * xi[c];
+                    }
+                }
+                let xj = &mut x[j];
+                for c in 0..W {
+                    xj[c] = (xj[c] - acc[c]) / d;
+                }
+            }
+            for (i, xi) in x.iter().enumerate() {
+                let r = fwd[i];
+                let s = scale[r];
+                for c in 0..gw {
+                    b[r + (g0 + c) * n] = xi[c] * s;
+                }
+            }
+        }
+    }
+}
+
 /// A numeric `LDLᵀ` factorisation (no pivoting beyond the fill-reducing
 /// ordering), used for inertia counts and indefinite solves.
 #[derive(Debug)]
@@ -451,6 +597,35 @@ mod tests {
             .fold(0.0, f64::max);
         let bn = b.iter().map(|v| v.abs()).fold(0.0, f64::max);
         assert!(res <= 1e-12 * bn, "residual {res}");
+    }
+
+    #[test]
+    fn solve_scaled_block_matches_solve_many() {
+        let a = spd_matrix();
+        let n = a.n_rows();
+        let chol = Cholesky::factor(&a).unwrap();
+        let scale: Vec<f64> = (0..n).map(|i| 0.5 + (i % 7) as f64 * 0.25).collect();
+        for m in [1usize, 3, 8, 11, 16] {
+            let b = rhs(n * m, 7 + m as u64);
+            let mut x = b.clone();
+            chol.solve_scaled_block(&mut x, m, &scale);
+            let mut y = b.clone();
+            for col in y.chunks_mut(n) {
+                for (v, s) in col.iter_mut().zip(&scale) {
+                    *v *= s;
+                }
+            }
+            chol.solve_many(&mut y, m);
+            for col in y.chunks_mut(n) {
+                for (v, s) in col.iter_mut().zip(&scale) {
+                    *v *= s;
+                }
+            }
+            let ymax = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for (p, q) in x.iter().zip(&y) {
+                assert!((p - q).abs() <= 1e-13 * ymax, "{p} vs {q} (m = {m})");
+            }
+        }
     }
 
     #[test]

@@ -15,16 +15,22 @@
 //!   on the camel: they need a larger basis), a fixed-seed start block.
 //!   Every new block is orthogonalised against the last two blocks (the
 //!   block three-term recurrence) and, every second block, fully
-//!   re-orthogonalised against the whole basis by classical Gram–Schmidt as
-//!   BLAS-3 faer matmuls (a second full pass when the first one cancels
-//!   more than 30 % of a column, "twice is enough"), then by a modified
-//!   Gram–Schmidt inside the block, with deflation: a block column that
-//!   vanishes is replaced by a fresh orthogonal random one.
+//!   re-orthogonalised against the whole basis by block Gram–Schmidt as
+//!   BLAS-3 faer matmuls over chunks of 32 basis columns (each chunk is
+//!   projected out in turn, so it is read once and reused from cache; a
+//!   second full pass when the first one cancels more than 30 % of a
+//!   column, "twice is enough"), then by a column-by-column classical
+//!   Gram–Schmidt inside the block, twice, with deflation: a block column
+//!   that vanishes is replaced by a fresh orthogonal random one.
+//! - The shift-invert products `M^{1/2} A⁻¹ M^{1/2} Q_j` solve the eight
+//!   columns of a block together, interleaved row by row (vectorised).
 //! - Rayleigh–Ritz on the block tridiagonal matrix (faer's dense
-//!   self-adjoint eigen), first when the basis holds 3.3× the requested
-//!   margin `k + max(10, k/5)`, then at basis sizes extrapolated from the
-//!   growth of the converged count. A Ritz pair is converged when its Lanczos
-//!   residual `‖T y − θ y‖ ≤ tol · θ` (ARPACK's shift-invert criterion; it
+//!   self-adjoint eigen), first when the basis holds `8/3 · want + 64`
+//!   vectors for the requested margin `want = k + max(10, k/5)` (where the
+//!   camel frames converge for k = 20, 50, 100, a block to spare), then at
+//!   basis sizes extrapolated from the growth of the converged count. A
+//!   Ritz pair is converged when its Lanczos residual `‖T y − θ y‖ ≤ tol · θ`
+//!   (ARPACK's shift-invert criterion; it
 //!   bounds the reported backward error by about `tol`, in practice it is
 //!   ~1e-14); the iteration stops when the lowest `k + 1`
 //!   (or `k` when `k + 1 = n`) are converged.
@@ -44,9 +50,10 @@
 //! # Accuracy and cost
 //! On camel frames of scene 1 (5,000 vertices) the 100 eigenvalues agree
 //! with scipy's `eigsh(−W, 100, M, sigma=−1e-6)` to a relative 3.5e-14;
-//! `eigenpairs(k = 100)` costs about 160–180 ms of CPU on this machine
-//! (≈ 420 Lanczos vectors: solves ~30 ms, re-orthogonalisation ~80 ms,
-//! Rayleigh–Ritz and Ritz vectors ~45 ms).
+//! `eigenpairs(k = 100)` costs about 105–110 ms of CPU on this machine
+//! (384 Lanczos vectors, one Rayleigh–Ritz: solves ~17 ms,
+//! re-orthogonalisation ~40 ms, Rayleigh–Ritz and Ritz vectors ~28 ms,
+//! post-processing ~12 ms, factorisations and count check ~10 ms).
 //!
 //! # Determinism
 //! Everything is sequential and the start block comes from a fixed-seed
@@ -327,9 +334,47 @@ impl Lcg {
     }
 }
 
+/// `aᵀb` with eight interleaved partial sums (vectorisable, and a fixed
+/// summation order, so bit-reproducible).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let len = a.len().min(b.len());
+    let (a, b) = (&a[..len], &b[..len]);
+    let mut acc = [0.0f64; 8];
+    let ac = a.chunks_exact(8);
+    let bc = b.chunks_exact(8);
+    let (ra, rb) = (ac.remainder(), bc.remainder());
+    for (x, y) in ac.zip(bc) {
+        for l in 0..8 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }
+
+/// `u −= Q H` with `H = Qᵀ u` (`Q`: the `m` columns of `q`, `u`: `n × b`),
+/// by chunks of [`ORTH_CHUNK`] columns of `Q` (block classical Gram–Schmidt,
+/// i.e. a block modified Gram–Schmidt over the chunks): each chunk is read
+/// from memory once and reused from cache for its update. `h` (`m × b`,
+/// column-major) receives `H`.
+fn project_out(q: &[f64], m: usize, u: &mut [f64], b: usize, n: usize, h: &mut [f64]) {
+    let mut hc = vec![0.0; ORTH_CHUNK.min(m) * b];
+    let mut c0 = 0;
+    while c0 < m {
+        let c1 = (c0 + ORTH_CHUNK).min(m);
+        let w = c1 - c0;
+        let qc = &q[c0 * n..c1 * n];
+        gemm_tn(&mut hc[..w * b], qc, u, n, w, b);
+        gemm_nn_sub(u, qc, &hc[..w * b], n, w, b);
+        for c in 0..b {
+            h[c0 + c * m..c1 + c * m].copy_from_slice(&hc[c * w..(c + 1) * w]);
+        }
+        c0 = c1;
+    }
+}
+
+/// Columns of `Q` per chunk of [`project_out`] (`32 · 5000` doubles fit in L2).
+const ORTH_CHUNK: usize = 32;
 
 fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
@@ -395,8 +440,8 @@ fn gemm_nn(dst: &mut [f64], a: &[f64], h: &[f64], n: usize, ca: usize, cb: usize
 /// Orthogonalises the `b` columns of `u` (`n × b`) against the last two
 /// blocks of the `m` columns of `q`, then (when `full`) against all of them
 /// (one or two classical Gram–Schmidt passes), and then among themselves
-/// (modified Gram–Schmidt, twice). Returns the `b × b` upper-triangular `R`
-/// with `u_in − Q H = U_out R`; vanishing columns are replaced by fresh
+/// (column-by-column classical Gram–Schmidt, twice). Returns the `b × b`
+/// upper-triangular `R` with `u_in − Q H = U_out R`; vanishing columns are replaced by fresh
 /// orthonormal ones with a zero column in `R`. `h` (`m × b`) receives the
 /// projections `H = Qᵀ u_in`.
 #[allow(clippy::too_many_arguments)]
@@ -424,16 +469,14 @@ fn orthonormalise(
         let before: Vec<f64> = u.chunks(n).map(norm).collect();
         let mut second = false;
         if full || m <= 2 * b {
-            gemm_tn(h, &q[..n * m], u, n, m, b);
-            gemm_nn_sub(u, &q[..n * m], h, n, m, b);
+            project_out(q, m, u, b, n, h);
             // "Twice is enough" (Kahan–Parlett): a second pass only when the
             // first one cancelled much of some column.
             second = u.chunks(n).zip(&before).any(|(c, &nb)| norm(c) < 0.7 * nb);
         }
         if second {
             let mut h2 = vec![0.0; m * b];
-            gemm_tn(&mut h2, &q[..n * m], u, n, m, b);
-            gemm_nn_sub(u, &q[..n * m], &h2, n, m, b);
+            project_out(q, m, u, b, n, &mut h2);
             for (x, y) in h.iter_mut().zip(&h2) {
                 *x += y;
             }
@@ -449,14 +492,23 @@ fn orthonormalise(
         let (done, rest) = u.split_at_mut(j * n);
         let col = &mut rest[..n];
         let before = norm(col);
-        for _pass in 0..2 {
-            for i in 0..j {
-                let qi = &done[i * n..(i + 1) * n];
-                let c = dot(qi, col);
-                for (x, y) in col.iter_mut().zip(qi) {
-                    *x -= c * y;
+        if j > 0 {
+            // Classical Gram–Schmidt against the earlier columns of the
+            // block, twice (as BLAS-2 faer products).
+            let mut cbuf = [0.0f64; 64];
+            let mut cvec;
+            let c: &mut [f64] = if j <= 64 {
+                &mut cbuf[..j]
+            } else {
+                cvec = vec![0.0; j];
+                &mut cvec
+            };
+            for _pass in 0..2 {
+                gemm_tn(c, &done[..j * n], col, n, j, 1);
+                gemm_nn_sub(col, &done[..j * n], c, n, j, 1);
+                for (i, ci) in c.iter().enumerate() {
+                    r[i + j * b] += ci;
                 }
-                r[i + j * b] += c;
             }
         }
         let after = norm(col);
@@ -527,27 +579,18 @@ fn solve_once(
     let mut a_blocks: Vec<Vec<f64>> = Vec::new();
     let mut b_blocks: Vec<Vec<f64>> = Vec::new();
     let mut steps = 0usize;
-    // Rayleigh–Ritz checks: the first once the basis holds 3.3× the wanted
-    // pairs (about where 100 camel pairs converge), then by linear
-    // extrapolation of the converged count.
-    let mut next_check = (33 * want).div_ceil(10 * b).max(2);
+    // Rayleigh–Ritz checks: the first once the basis holds `8/3 · want + 64`
+    // vectors (where the camel frames of scene 1 converge for k = 20, 50
+    // and 100, with a block to spare), then by linear extrapolation of the
+    // converged count.
+    let mut next_check = (8 * want / 3 + 64).div_ceil(b).max(2);
     let mut last_check: Option<(usize, usize)> = None;
     loop {
         let m = q.len() / n; // columns so far, the last block is Q_j
         let j0 = m - b;
         // U = T Q_j = M^{1/2} A^{-1} M^{1/2} Q_j
         u.copy_from_slice(&q[j0 * n..m * n]);
-        for col in u.chunks_mut(n) {
-            for (x, s) in col.iter_mut().zip(&ctx.sqrt_m) {
-                *x *= s;
-            }
-        }
-        chol.solve_many(&mut u, b);
-        for col in u.chunks_mut(n) {
-            for (x, s) in col.iter_mut().zip(&ctx.sqrt_m) {
-                *x *= s;
-            }
-        }
+        chol.solve_scaled_block(&mut u, b, &ctx.sqrt_m);
         h.resize(m * b, 0.0);
         let r = orthonormalise(&q, m, &mut u, b, n, &mut h, &mut rng, steps % 2 == 1);
         // A_j = symmetric part of the projection on Q_j.
@@ -984,6 +1027,20 @@ mod tests {
         let lanczos = eigenpairs_of(&w, &m, 20, &EigenOptions::default()).unwrap();
         for j in 0..20 {
             assert!((dense.values[j] - lanczos.values[j]).abs() < 1e-9, "{j}");
+        }
+        // Block sizes that are not the interleaved width of the solves.
+        for block_size in [5, 12] {
+            let opts = EigenOptions {
+                block_size,
+                ..EigenOptions::default()
+            };
+            let lanczos = eigenpairs_of(&w, &m, 20, &opts).unwrap();
+            for j in 0..20 {
+                assert!(
+                    (dense.values[j] - lanczos.values[j]).abs() < 1e-9,
+                    "block {block_size}, {j}"
+                );
+            }
         }
     }
 }
