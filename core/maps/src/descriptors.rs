@@ -528,14 +528,7 @@ pub fn xyz_lowpass(
     mass: &[f64],
     k_smooth: usize,
 ) -> Result<Vec<f64>, MapsError> {
-    if mass.len() != mesh.n_vertices() {
-        return Err(MapsError::LengthMismatch {
-            what: "mass",
-            expected: mesh.n_vertices(),
-            got: mass.len(),
-        });
-    }
-    lowpass(&columns3(mesh.vertices()), evecs, mass, k_smooth)
+    lowpass_per_vertex(mesh.vertices(), evecs, mass, k_smooth)
 }
 
 /// Family NRM: the unit vertex normals (`dynmesh_mesh::vertex_normals`,
@@ -547,14 +540,16 @@ pub fn nrm_lowpass(
     mass: &[f64],
     k_smooth: usize,
 ) -> Result<Vec<f64>, MapsError> {
-    if mass.len() != mesh.n_vertices() {
-        return Err(MapsError::LengthMismatch {
-            what: "mass",
-            expected: mesh.n_vertices(),
-            got: mass.len(),
-        });
+    lowpass_per_vertex(&vertex_normals(mesh), evecs, mass, k_smooth)
+}
+
+/// [`lowpass`] of one 3-vector per vertex; `mass` must have one entry per
+/// vertex (a 3-column input alone cannot tell a wrong-length mass).
+fn lowpass_per_vertex(per_vertex: &[[f64; 3]], evecs: &[f64], mass: &[f64], k_smooth: usize) -> Result<Vec<f64>, MapsError> {
+    if mass.len() != per_vertex.len() {
+        return Err(MapsError::LengthMismatch { what: "mass", expected: per_vertex.len(), got: mass.len() });
     }
-    lowpass(&columns3(&vertex_normals(mesh)), evecs, mass, k_smooth)
+    lowpass(&columns3(per_vertex), evecs, mass, k_smooth)
 }
 
 /// Keeps every `step`-th column (`0, step, 2·step, …`) of an `n × m`
