@@ -7,6 +7,8 @@
 //! * [`plot`]: PNG figures, e.g. `mesh_evolution_summary.png` (one panel per
 //!   metric over the frames, red crosses on non-watertight frames of the
 //!   volume-based panels), and a generic line plot.
+//! * [`mod@heatmap`]: a matrix (e.g. a functional map) as a PNG heatmap with a
+//!   colour bar.
 //!
 //! * [`npy`]: NumPy `.npy` files (numeric and pickled object arrays) read and
 //!   write, and uncompressed `.npz` archives.
@@ -14,6 +16,7 @@
 //! The library never prints; every error names the file it concerns.
 
 pub mod csv;
+pub mod heatmap;
 pub mod npy;
 mod pickle;
 pub mod plot;
@@ -21,6 +24,7 @@ pub mod plot;
 use std::path::{Path, PathBuf};
 
 pub use csv::{Column, ColumnKind, Row, Table, read_table, write_table};
+pub use heatmap::{ColorScale, HeatmapOptions, heatmap};
 pub use npy::{
     NpyArray, NpyValueError, PyValue, read_npy, read_npy_bytes, write_npy, write_npy_f64,
     write_npy_i64, write_npz,

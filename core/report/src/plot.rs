@@ -24,10 +24,10 @@ use crate::{ReportError, create_parent};
 static FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
 static FONT_ONCE: Once = Once::new();
 
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Registers the bundled font for every family name plotters may ask for.
-fn ensure_font() {
+pub(crate) fn ensure_font() {
     FONT_ONCE.call_once(|| {
         for family in ["sans-serif", "serif", "monospace"] {
             // The font is bundled and valid; a failure would show up as a
