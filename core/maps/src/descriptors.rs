@@ -545,9 +545,18 @@ pub fn nrm_lowpass(
 
 /// [`lowpass`] of one 3-vector per vertex; `mass` must have one entry per
 /// vertex (a 3-column input alone cannot tell a wrong-length mass).
-fn lowpass_per_vertex(per_vertex: &[[f64; 3]], evecs: &[f64], mass: &[f64], k_smooth: usize) -> Result<Vec<f64>, MapsError> {
+fn lowpass_per_vertex(
+    per_vertex: &[[f64; 3]],
+    evecs: &[f64],
+    mass: &[f64],
+    k_smooth: usize,
+) -> Result<Vec<f64>, MapsError> {
     if mass.len() != per_vertex.len() {
-        return Err(MapsError::LengthMismatch { what: "mass", expected: per_vertex.len(), got: mass.len() });
+        return Err(MapsError::LengthMismatch {
+            what: "mass",
+            expected: per_vertex.len(),
+            got: mass.len(),
+        });
     }
     lowpass(&columns3(per_vertex), evecs, mass, k_smooth)
 }

@@ -1,18 +1,22 @@
 //! # dynmesh-maps
 //!
-//! The descriptor stage of the functional maps of the spec's "Functional
-//! Map" section: the point signatures built from the Laplace–Beltrami
-//! spectrum (HKS, WKS, MKS), the low-pass extrinsic families (XYZ, NRM),
-//! the descriptor string grammar (`'0.7*WKS + 0.3*MKS'`, lists, dicts) and
-//! the per-family energy normalisation that turns the weights into energy
-//! shares.
+//! The functional maps of the spec's "Functional Map" section: the point
+//! signatures built from the Laplace–Beltrami spectrum (HKS, WKS, MKS),
+//! the low-pass extrinsic families (XYZ, NRM), the descriptor string
+//! grammar (`'0.7*WKS + 0.3*MKS'`, lists, dicts) with the per-family energy
+//! normalisation; the reduced-basis operators (descriptor multiplication,
+//! orientation); the exact fit of the map `C`; the point-to-point
+//! conversion; and the ZoomOut / ICP refinement.
 //!
-//! What it is for: producing, for one mesh and its eigenpairs
-//! (`dynmesh-spectral`), the descriptor matrix `Ψ` whose spectral
-//! coefficients `A = Φᵀ M Ψ` enter the descriptor term `E_desc` of the map
-//! energy. What it is **not** (yet) for: fitting the map `C`, the
-//! commutativity / orientation operators, landmarks, ZoomOut / ICP
-//! refinement or point-to-point conversion.
+//! What it is for: given two meshes with their eigenpairs
+//! (`dynmesh-spectral`) — mesh 1 the source (frame `t_{i−1}`), mesh 2 the
+//! target (frame `t_i`) — computing the descriptor matrices `Ψ`, the map
+//! `C` (`k2 × k1`, carrying coefficients of mesh 1 onto mesh 2: `C·A ≈ B`)
+//! that minimises the spec's energy, its refinement, and the vertex map
+//! `p2p_21` (one entry per vertex of mesh 2: the vertex of mesh 1 matched
+//! to it, the spec's `FMV_T0001_T0000`). What it is not for: landmark
+//! selection (the landmark descriptors are ordinary descriptor columns
+//! appended by the caller), the analyses of the map, or its files.
 //!
 //! Conventions (those of `dynmesh-spectral`):
 //! - eigenvalues `λ ≥ 0` ascending, units 1/length²; eigenvectors `Φ`
@@ -29,7 +33,46 @@
 //!   explicit-scale variants;
 //! - [`descriptor_spec`]: [`DescriptorSpec`] (grammar and weights),
 //!   [`DescriptorParams`], [`compute_descriptors`] and the result
-//!   [`Descriptors`].
+//!   [`Descriptors`];
+//! - [`operators`]: [`spectral_coefficients`] `Φᵀ M Ψ`,
+//!   [`descriptor_operators`] and [`orientation_operators`] (`k × k`);
+//! - [`fit`]: [`FitWeights`] (the spec's `fit_params`), [`MapSide`],
+//!   [`FitProblem`] (energy, gradient, exact solve) and
+//!   [`fit_functional_map`], giving a [`FunctionalMap`];
+//! - [`p2p`]: [`fm_to_p2p`], [`p2p_to_fm`] and the exact GEMM-shaped
+//!   [`nearest_neighbors`];
+//! - [`zoomout`]: [`Refine`] (`'auto' | 'icp' | (nit, step)`), [`refine`],
+//!   [`zoomout()`], [`icp`], [`auto_schedule`], [`required_eigenpairs`].
+//!
+//! A whole pair, as the engine runs it:
+//! ```
+//! use dynmesh_maps::{
+//!     DescriptorParams, DescriptorSpec, FitWeights, MapSide, Refine, RefineOptions,
+//!     compute_descriptors, fit_functional_map, refine, required_eigenpairs,
+//! };
+//! use dynmesh_spectral::{EigenOptions, eigenpairs};
+//!
+//! let m1 = dynmesh_mesh::shapes::torus(1.0, 0.4, 24, 12);
+//! let m2 = m1.clone();
+//! let (k, schedule) = (10, Refine::ZoomOut { nit: 5, step: 2 });
+//! let n_ev = required_eigenpairs(&schedule, k, k).max(40);
+//! let ep1 = eigenpairs(&m1, n_ev, &EigenOptions::default())?;
+//! let ep2 = eigenpairs(&m2, n_ev, &EigenOptions::default())?;
+//! let spec = DescriptorSpec::parse("0.6*WKS + 0.4*MKS")?;
+//! let params = DescriptorParams { n_descr: 20, subsample_step: 2, ..Default::default() };
+//! let d1 = compute_descriptors(&m1, &ep1, &spec, &params)?;
+//! let d2 = compute_descriptors(&m2, &ep2, &spec, &params)?;
+//! let c = fit_functional_map(
+//!     MapSide { mesh: &m1, eigenpairs: &ep1, k, descriptors: &d1.data },
+//!     MapSide { mesh: &m2, eigenpairs: &ep2, k, descriptors: &d2.data },
+//!     &FitWeights::default(),
+//! )?;
+//! assert_eq!((c.k2, c.k1), (10, 10));
+//! let r = refine(&c, &m1, &ep1, &ep2, &schedule, &RefineOptions::default())?;
+//! assert_eq!((r.map.k2, r.map.k1), (20, 20));
+//! assert_eq!(r.p2p_21.len(), m2.n_vertices());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 //!
 //! ```
 //! use dynmesh_maps::{DescriptorParams, DescriptorSpec, compute_descriptors};
@@ -50,6 +93,14 @@
 
 pub mod descriptor_spec;
 pub mod descriptors;
+pub mod filters;
+pub mod fit;
+pub mod operators;
+pub mod p2p;
+pub mod zoomout;
+
+#[cfg(test)]
+mod test_util;
 
 pub use descriptor_spec::{
     DescriptorParams, DescriptorSpec, Descriptors, FamilyBlock, SpecError, compute_descriptors,
@@ -59,8 +110,22 @@ pub use descriptors::{
     mks_default_lengthscales, nrm_lowpass, subsample_columns, wks, wks_at, wks_default_energies,
     xyz_lowpass,
 };
+pub use filters::spectral_filters;
+pub use fit::{
+    DIRECT_MAX_UNKNOWNS, EnergyTerms, FitProblem, FitWeights, FunctionalMap, MapSide, Orientation,
+    Solver, fit_functional_map,
+};
+pub use operators::{
+    ReducedOperators, descriptor_operators, orientation_operators, spectral_coefficients,
+};
+pub use p2p::{fm_to_p2p, nearest_neighbors, p2p_to_fm};
+pub use zoomout::{
+    AUTO_MAX_ITERATIONS, AUTO_MAX_K, AUTO_VERTICES_PER_EIGENFUNCTION, ICP_MAX_ITERATIONS, NnSearch,
+    Refine, RefineOptions, RefinedMap, auto_schedule, icp, refine, required_eigenpairs, zoomout,
+};
 
-/// Everything that can go wrong while computing descriptors.
+/// Everything that can go wrong while computing descriptors, fitting,
+/// converting or refining maps.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MapsError {
     /// Arrays of inconsistent sizes.
@@ -99,4 +164,7 @@ pub enum MapsError {
     /// An invalid descriptor specification.
     #[error(transparent)]
     Spec(#[from] SpecError),
+    /// A dense factorisation (eigen / SVD) did not converge.
+    #[error("linear algebra failure: {0}")]
+    Solver(&'static str),
 }
