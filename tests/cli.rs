@@ -112,7 +112,7 @@ fn config_errors_name_the_key_and_exit_non_zero() {
         ("Data: {path_str: './Mesh_models'}\nBasic_Geometry: {compute_basicGeo: True, metrics: ['area', 'volumes']}\n", "Basic_Geometry.metrics[1]"),
         ("Data: {path_str: './Mesh_models'}\nBasic_Geometry: {compute_basicGeo: maybe}\n", "Basic_Geometry.compute_basicGeo"),
         ("Data: {path_str: './nowhere'}\n", "Data.path_str"),
-        ("Data: {path_str: './Mesh_models'}\nFunctional_Map: {matrix_tranformation: True}\n", "not implemented yet"),
+        ("Data: {path_str: './Mesh_models'}\nFunctional_Map: {matrix_tranformation: True, descriptor: '0.7*WKS + 0.3*MSK'}\n", "Functional_Map.descriptor"),
     ] {
         std::fs::write(d.path().join("bad.yaml"), yaml).unwrap();
         let o = dynmesh().args(["run", "--config"]).arg(d.path().join("bad.yaml")).output().unwrap();
@@ -313,4 +313,98 @@ fn a_rerun_never_mixes_in_graphs_of_frames_it_did_not_write() {
     let graphs = d.path().join("Results/scene1/Reeb_Graphs");
     assert!(!graphs.join("Reeb_T0002.json").exists() && !graphs.join("Scalar_T0002.npy").exists());
     assert_eq!(read_csv(&d.path().join("Results/scene1/Graph_time_analysis/graph_time_analysis.csv")).len(), 3);
+}
+
+/// The `.npy` array at `path` as (shape, f64 values) or (shape, i64 values).
+fn npy(path: &Path) -> dynmesh_report::npy::NpyArray {
+    dynmesh_report::npy::read_npy(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn obj_vertices(path: &Path) -> usize {
+    std::fs::read_to_string(path).unwrap().lines().filter(|l| l.starts_with("v ")).count()
+}
+
+const FMAP_CONFIG: &str = "Data: {path_str: './Mesh_models'}\nFunctional_Map:\n  matrix_tranformation: True\n  diagonal_analysis: True\n  isometric_analysis: True\n  compute_physic_fields: True\n  k_eigenfunctions: (12, 10)\n  k_eigenvalues: 40\n  descriptor: '0.6*WKS + 0.4*MKS'\n  landmarks: 'auto'\n  fm_params:\n    symmetry_mode: 'landmarks+orientation+extrinsic'\n    subsample_step: 4\n    refine: (4, 5)\n";
+
+#[test]
+fn functional_map_run_writes_every_spec_output() {
+    let d = tree(&[("scene1", &[(0, "model_0.obj"), (1, "model_1.obj"), (2, "model_2.obj")])]);
+    std::fs::write(d.path().join("c.yaml"), FMAP_CONFIG).unwrap();
+    let o = dynmesh().args(["run", "--config"]).arg(d.path().join("c.yaml")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let res = d.path().join("Results/scene1");
+    let n: Vec<usize> = (0..3).map(|i| obj_vertices(&d.path().join(format!("Mesh_models/scene1/model_{i}.obj")))).collect();
+    for t in 0..2 {
+        // C: (k2 + 20) x (k1 + 20) after four ZoomOut steps of 5.
+        let c = npy(&res.join(format!("Transform_Matrices/FMC_T{t:04}_T{:04}.npy", t + 1)));
+        assert_eq!(c.shape(), [30, 32]);
+        let c = c.as_f64().unwrap().to_vec();
+        assert!(c.iter().all(|x| x.is_finite()));
+        assert!((c[0].abs() - 1.0).abs() < 0.05, "constant function maps to the constant: {}", c[0]);
+        let v = npy(&res.join(format!("Transform_Matrices/FMV_T{:04}_T{t:04}.npy", t + 1)));
+        assert_eq!(v.shape(), [n[t + 1]]);
+        let v = v.as_i64().unwrap();
+        assert!(v.iter().all(|&x| x >= 0 && (x as usize) < n[t]));
+        let lm = npy(&res.join(format!("Landmarks/landmarks_T{t:04}_T{:04}.npy", t + 1)));
+        assert_eq!(lm.shape().len(), 2);
+        assert_eq!(lm.shape()[1], 2);
+        assert!(lm.shape()[0] >= 4, "auto landmarks kept on an aligned camel pair");
+        assert!(res.join(format!("Diagonal_analysis/FMC_T{t:04}_T{:04}.png", t + 1)).exists());
+    }
+    let table = read_csv(&res.join("Transform_Matrices/functional_maps.csv"));
+    assert_eq!(table.len(), 3);
+    assert_eq!(table[1][0], "T0000_T0001");
+    let diag = read_csv(&res.join("Diagonal_analysis/diagonal_metrics.csv"));
+    assert_eq!(diag.len(), 3);
+    let mi = diag[0].iter().position(|c| c == "moment_of_inertia").unwrap();
+    for row in &diag[1..] {
+        let x: f64 = row[mi].parse().unwrap();
+        assert!(x > 0.9 && x <= 1.0, "near-isometric camel pairs have near-diagonal maps: {x}");
+    }
+    assert_eq!(read_csv(&res.join("Isometric_analysis/heatmap_similarity.csv")).len(), 2);
+    for i in 0..3 {
+        assert!(res.join(format!("Physical_fields/frame_{i:04}.npz")).exists());
+    }
+    let phys = read_csv(&res.join("Physical_fields/global_physical_metrics.csv"));
+    assert_eq!(phys.len(), 3);
+    assert!(phys[0].contains(&"p2p_injectivity".to_string()) && phys[0].contains(&"collapsed_faces_fraction".to_string()));
+    // The figures can be drawn again from the CSV alone.
+    let plots = res.join("Physical_fields/Plots");
+    std::fs::remove_dir_all(&plots).unwrap();
+    let o = dynmesh().args(["plot", "physical"]).arg(res.join("Physical_fields/global_physical_metrics.csv")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(plots.join("global_physical_metrics.png").exists());
+}
+
+#[test]
+fn a_shuffled_copy_is_recovered_and_its_map_feeds_the_reeb_options() {
+    let d = tempfile::tempdir().unwrap();
+    let mesh = dynmesh_meshio::read_mesh(&camel(0)).unwrap();
+    let n = mesh.n_vertices() as u32;
+    let perm: Vec<u32> = (0..n).map(|j| (j * 7919 + 13) % n).collect();
+    let mut inverse = vec![0u32; n as usize];
+    for (j, &o) in perm.iter().enumerate() {
+        inverse[o as usize] = j as u32;
+    }
+    let shuffled = dynmesh_mesh::TriMesh::new(
+        perm.iter().map(|&o| mesh.vertices()[o as usize]).collect(),
+        mesh.faces().iter().map(|f| f.map(|v| inverse[v as usize])).collect(),
+    )
+    .unwrap();
+    let scene = d.path().join("Mesh_models/camel");
+    std::fs::create_dir_all(&scene).unwrap();
+    dynmesh_meshio::write_mesh(&scene.join("t_0.obj"), &mesh).unwrap();
+    dynmesh_meshio::write_mesh(&scene.join("t_1.obj"), &shuffled).unwrap();
+    let yaml = "Data: {path_str: './Mesh_models'}\nFunctional_Map:\n  matrix_tranformation: True\n  k_eigenfunctions: 20\n  descriptor: '0.6*WKS + 0.4*MKS'\n  fm_params: {symmetry_mode: 'orientation+extrinsic'}\nReeb_Graph:\n  compute_reeb: True\n  reeb_scalar: 'normal_displacement'\n  bins: 4\n";
+    std::fs::write(d.path().join("c.yaml"), yaml).unwrap();
+    let o = dynmesh().args(["run", "--config"]).arg(d.path().join("c.yaml")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = npy(&d.path().join("Results/camel/Transform_Matrices/FMV_T0001_T0000.npy"));
+    let v = v.as_i64().unwrap();
+    let exact = v.iter().zip(&perm).filter(|(a, b)| **a == i64::from(**b)).count();
+    assert!(exact as f64 > 0.99 * f64::from(n), "{exact} of {n} vertices matched exactly");
+    // The Reeb stage ran after the map and read it: no displacement where the map is exact.
+    let f1 = read_field(&d.path().join("Results/camel/Reeb_Graphs/Scalar_T0001.npy"));
+    let zero = f1.iter().filter(|x| x.abs() < 1e-12).count();
+    assert!(zero >= exact, "{zero} zero displacements, {exact} exact matches");
 }

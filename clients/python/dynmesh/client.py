@@ -29,6 +29,10 @@ TABLE_FILES = {
     "Basic_Geometry": "features_computed.csv",
     "Graph_time_analysis": "graph_time_analysis.csv",
     "Graph_analysis": "graph_similarity.csv",
+    "Diagonal_analysis": "diagonal_metrics.csv",
+    "Isometric_analysis": "heatmap_similarity.csv",
+    "Physical_fields": "global_physical_metrics.csv",
+    "Transform_Matrices": "functional_maps.csv",
 }
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -61,6 +65,18 @@ REEB_KEYWORDS = (
 )
 #: The spec's ``run_pipeline`` keywords of the ``Graph_similarity`` block.
 GRAPH_SIMILARITY_KEYWORDS = ("graph_sim", "graph_metrics")
+#: The spec's ``run_pipeline`` keywords of the ``Functional_Map`` block.
+FUNCTIONAL_MAP_KEYWORDS = (
+    "matrix_tranformation",
+    "diagonal_analysis",
+    "isometric_analysis",
+    "compute_physic_fields",
+    "k_eigenfunctions",
+    "k_eigenvalues",
+    "descriptor",
+    "landmarks",
+    "fm_params",
+)
 
 
 def build_config(
@@ -73,9 +89,11 @@ def build_config(
 ) -> str:
     """The YAML config text of ``Client.run_pipeline`` (the spec's format):
     ``Data.path_str`` is the absolute ``path_str``, a ``Basic_Geometry``
-    section from the keywords, ``Reeb_Graph`` / ``Graph_similarity`` sections
-    from the spec's flat keywords (``compute_reeb=True, reeb_scalar='geodesic',
-    bins=30, vertex_ref_index=[4896], graph_sim=True, ...``), and one section
+    section from the keywords, ``Functional_Map`` / ``Reeb_Graph`` /
+    ``Graph_similarity`` sections from the spec's flat keywords
+    (``matrix_tranformation=True, k_eigenfunctions=(10, 10), descriptor='0.6*WKS
+    + 0.4*MKS', landmarks='auto', fm_params={...}, compute_reeb=True,
+    reeb_scalar='geodesic', bins=30, graph_sim=True, ...``), and one section
     per extra keyword given as a dict (``Functional_Map={...}``)."""
     if isinstance(metrics, str):
         metrics_value: Any = metrics
@@ -91,7 +109,8 @@ def build_config(
     }
     reeb = {k: keywords.pop(k) for k in REEB_KEYWORDS if k in keywords}
     graph_sim = {k: keywords.pop(k) for k in GRAPH_SIMILARITY_KEYWORDS if k in keywords}
-    for name, block in (("Reeb_Graph", reeb), ("Graph_similarity", graph_sim)):
+    fmap = {k: keywords.pop(k) for k in FUNCTIONAL_MAP_KEYWORDS if k in keywords}
+    for name, block in (("Functional_Map", fmap), ("Reeb_Graph", reeb), ("Graph_similarity", graph_sim)):
         if block:
             doc[name] = _plain(block)
     for name, section in keywords.items():
@@ -477,6 +496,58 @@ class Session:
         except ImportError:
             return docs
         return [nx.node_link_graph(d, edges="links" if "links" in d else "edges") for d in docs]
+
+    def functional_maps(self, scene: Optional[str] = None) -> list[dict[str, Any]]:
+        """The session's functional maps in time order, one dict per pair of
+        consecutive frames: ``{'source': 0, 'target': 1, 'C': (k2, k1) float64
+        array (FMC_T0000_T0001.npy), 'p2p': int64 array (FMV_T0001_T0000.npy:
+        entry j = vertex of the source frame matched to vertex j of the
+        target)}``. Needs numpy. ``scene`` is needed when the session has
+        several scenes."""
+        import io
+
+        import numpy as np
+
+        pat = re.compile(r"/Transform_Matrices/FMC_T(\d+)_T(\d+)\.npy$")
+        paths = [a.path for a in self.artifact_infos() if pat.search(a.path)]
+        scenes = sorted({p.split("/")[-3] for p in paths})
+        if scene is None:
+            if len(scenes) > 1:
+                raise KeyError(f"session {self.id}: maps of several scenes {scenes}; pass scene=")
+        else:
+            paths = [p for p in paths if p.split("/")[-3] == scene]
+        out = []
+        for p in sorted(paths, key=lambda p: int(pat.search(p).group(1))):
+            m = pat.search(p)
+            s, t = int(m.group(1)), int(m.group(2))
+            v_path = p[: m.start()] + f"/Transform_Matrices/FMV_T{t:04d}_T{s:04d}.npy"
+            out.append(
+                {
+                    "source": s,
+                    "target": t,
+                    "C": np.load(io.BytesIO(self.fetch_bytes(p))),
+                    "p2p": np.load(io.BytesIO(self.fetch_bytes(v_path))),
+                }
+            )
+        return out
+
+    def physical_fields(self, frame: int, scene: Optional[str] = None) -> dict[str, Any]:
+        """The physical fields of one frame (``Physical_fields/frame_0000.npz``)
+        as a dict of numpy arrays (``vertices``, ``faces`` and every field)."""
+        import io
+
+        import numpy as np
+
+        name = f"/Physical_fields/frame_{frame:04d}.npz"
+        paths = [a.path for a in self.artifact_infos() if a.path.endswith(name)]
+        if scene is not None:
+            paths = [p for p in paths if p.split("/")[-3] == scene]
+        if not paths:
+            raise KeyError(f"session {self.id}: no {name.lstrip('/')} (was compute_physic_fields on?)")
+        if len(paths) > 1:
+            raise KeyError(f"session {self.id}: {name.lstrip('/')} in several scenes; pass scene=")
+        with np.load(io.BytesIO(self.fetch_bytes(paths[0]))) as z:
+            return {k: z[k] for k in z.files}
 
     def _table_files(self, table: str) -> dict[str, str]:
         """{scene: artifact path} of the table's CSV."""

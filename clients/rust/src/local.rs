@@ -109,6 +109,27 @@ pub enum ReebCommand {
     },
 }
 
+/// `dynmesh plot …`
+#[derive(Debug, clap::Subcommand)]
+pub enum PlotCommand {
+    /// The figures of a `global_physical_metrics.csv` (Physical_fields), written
+    /// to `Plots/` beside it (the spec's `plot_global_physical_metrics`).
+    Physical {
+        /// The CSV file.
+        csv: PathBuf,
+    },
+}
+
+/// Runs `dynmesh plot physical CSV`.
+pub fn plot(cmd: &PlotCommand) -> anyhow::Result<ExitCode> {
+    let PlotCommand::Physical { csv } = cmd;
+    let files = dynmesh_fields::plot_global_physical_metrics(csv)?;
+    for f in files {
+        eprintln!("{}", f.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 /// Runs `dynmesh reeb analyze`.
 pub fn reeb(cmd: &ReebCommand) -> anyhow::Result<ExitCode> {
     let ReebCommand::Analyze { dir, out, metrics } = cmd;

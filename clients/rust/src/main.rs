@@ -36,6 +36,9 @@ enum Command {
     Reeb(local::ReebCommand),
     /// Print the lowest Laplace-Beltrami eigenvalues of a mesh as CSV.
     Spectrum(local::SpectrumArgs),
+    /// Draw the figures of a result table again.
+    #[command(subcommand)]
+    Plot(local::PlotCommand),
     /// Submit an analysis to dynmeshd; prints the session id on the last line.
     Submit {
         /// The YAML config (its absolute path is sent; the daemon must see the same filesystem).
@@ -95,6 +98,7 @@ fn main() -> ExitCode {
         Command::Convert(args) => local::convert(&args),
         Command::Reeb(cmd) => local::reeb(&cmd),
         Command::Spectrum(args) => local::spectrum(&args),
+        Command::Plot(cmd) => local::plot(&cmd),
         remote_cmd => match tokio::runtime::Builder::new_multi_thread()
             .enable_all()
             .build()

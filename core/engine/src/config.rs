@@ -20,6 +20,7 @@ use std::path::{Path, PathBuf};
 use dynmesh_mesh::Metric;
 use serde_norway::Value;
 
+use crate::fmap_config::FunctionalMapParams;
 use crate::reeb_config::{GraphSimilarityParams, ReebParams};
 
 /// What the config asks for, once parsed and checked.
@@ -41,6 +42,8 @@ pub struct RunConfig {
 pub struct SceneParams {
     /// The spec's `Basic_Geometry` block; `None` when absent.
     pub basic_geometry: Option<BasicGeometryParams>,
+    /// The spec's `Functional_Map` block; `None` when absent.
+    pub functional_map: Option<FunctionalMapParams>,
     /// The spec's `Reeb_Graph` block; `None` when absent.
     pub reeb: Option<ReebParams>,
     /// The spec's `Graph_similarity` block; `None` when absent.
@@ -84,12 +87,6 @@ pub enum ConfigError {
     /// A key that dynmesh does not know (often a typo).
     #[error("{source_name}: {field}: unknown key; expected one of: {expected}")]
     UnknownKey { source_name: String, field: String, expected: String },
-    /// A section that is valid in the spec but not implemented in this version.
-    #[error(
-        "{source_name}: {field}: the {section} analysis is not implemented yet in this version of dynmesh; \
-         set it to False or remove the `{section}` section"
-    )]
-    NotImplemented { source_name: String, field: String, section: String },
     /// A path in the config does not exist or is not a folder.
     #[error("{source_name}: {field}: {path}: {reason}")]
     Path { source_name: String, field: String, path: String, reason: String },
@@ -103,7 +100,6 @@ impl ConfigError {
             ConfigError::Invalid { field, .. }
             | ConfigError::Missing { field, .. }
             | ConfigError::UnknownKey { field, .. }
-            | ConfigError::NotImplemented { field, .. }
             | ConfigError::Path { field, .. } => Some(field),
         }
     }
@@ -111,8 +107,6 @@ impl ConfigError {
 
 /// The analysis blocks of the spec.
 const SECTIONS: &[&str] = &["Basic_Geometry", "Functional_Map", "Reeb_Graph", "Graph_similarity"];
-/// Sections that the spec defines but this version does not run yet.
-const NOT_IMPLEMENTED: &[&str] = &["Functional_Map"];
 const BASIC_GEOMETRY_KEYS: &[&str] = &["compute_basicGeo", "plot_basicGeo", "metrics"];
 
 impl RunConfig {
@@ -330,9 +324,9 @@ impl Cx {
             let field = format!("{prefix}{key}");
             match key.as_str() {
                 "Basic_Geometry" => params.basic_geometry = Some(self.basic_geometry(v, &field)?),
+                "Functional_Map" => params.functional_map = Some(self.functional_map(v, &field)?),
                 "Reeb_Graph" => params.reeb = Some(self.reeb(v, &field)?),
                 "Graph_similarity" => params.graph_similarity = Some(self.graph_similarity(v, &field)?),
-                s if NOT_IMPLEMENTED.contains(&s) => self.reject_if_requested(v, &field, s)?,
                 _ => {
                     return Err(ConfigError::UnknownKey {
                         source_name: self.source_name.clone(),
@@ -343,27 +337,6 @@ impl Cx {
             }
         }
         Ok(params)
-    }
-
-    /// A not-yet-implemented section is accepted only when it requests
-    /// nothing (every flag in it false): it is never silently skipped.
-    fn reject_if_requested(&self, v: &Value, field: &str, section: &str) -> Result<(), ConfigError> {
-        let m = match v {
-            Value::Mapping(m) => m,
-            Value::Null => return Ok(()),
-            other => return Err(self.invalid(field, "a mapping of parameters", other)),
-        };
-        for (k, val) in m {
-            let key = self.key_str(k, field)?;
-            if as_bool(val) == Some(true) {
-                return Err(ConfigError::NotImplemented {
-                    source_name: self.source_name.clone(),
-                    field: format!("{field}.{key}"),
-                    section: section.to_string(),
-                });
-            }
-        }
-        Ok(())
     }
 
     fn basic_geometry(&self, v: &Value, field: &str) -> Result<BasicGeometryParams, ConfigError> {
@@ -538,26 +511,16 @@ mod tests {
     }
 
     #[test]
-    fn unimplemented_sections_are_rejected_unless_off() {
-        let e = parse("Data: {path_str: Mesh_models}\nFunctional_Map: {matrix_tranformation: True, k_eigenfunctions: '(10,10)'}\n", false)
-            .unwrap_err();
-        assert_eq!(e.field(), Some("Functional_Map.matrix_tranformation"));
-        assert!(e.to_string().contains("not implemented yet"), "{e}");
-        assert!(parse("Data: {path_str: Mesh_models}\nReeb_Graph: {compute_reeb: False}\n", false).is_ok());
-    }
-
-    #[test]
-    fn spec_example_configs_parse_up_to_the_unimplemented_parts() {
-        // The spec's own example files, read as they are: the first
-        // unimplemented request is reported (never silently skipped).
+    fn spec_example_configs_parse_whole() {
+        // The spec's own example files, read as they are.
         let spec = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/spec/examples");
         for (file, batch) in [("config.yaml", false), ("config_batch.yaml", true)] {
             let Ok(text) = std::fs::read_to_string(spec.join(file)) else { continue };
-            let e = parse(&text, batch).unwrap_err();
-            assert!(matches!(e, ConfigError::NotImplemented { .. }), "{file}: {e}");
-            let without: String = text.lines().take_while(|l| !l.starts_with("Functional_Map")).collect::<Vec<_>>().join("\n");
+            let c = parse(&text, batch).unwrap_or_else(|e| panic!("{file}: {e}"));
             if !batch {
-                parse(&without, false).unwrap();
+                let fm = c.params_for("scene1").unwrap().functional_map.as_ref().unwrap();
+                assert!(fm.compute && fm.physical_fields);
+                assert_eq!((fm.k1, fm.k2), (10, 10));
             }
         }
     }

@@ -17,6 +17,8 @@ mod preflight;
 pub mod progress;
 mod reeb_stage;
 pub mod reeb_config;
+pub mod fmap_config;
+pub mod fmap_stage;
 pub mod scenes;
 
 pub use config::{BasicGeometryParams, ConfigError, RunConfig, SceneParams};

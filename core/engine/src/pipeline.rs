@@ -11,6 +11,7 @@ use rayon::prelude::*;
 
 use crate::basic_geometry::BasicGeometryStage;
 use crate::config::RunConfig;
+use crate::fmap_stage::FunctionalMapStage;
 use crate::graph_stage;
 use crate::reeb_stage::ReebStage;
 use crate::progress::{CancelToken, Event, LogLevel, Sink};
@@ -137,6 +138,19 @@ fn run_scene(config: &RunConfig, scene: &Scene, sink: &dyn Sink, cancel: &Cancel
         return outcome;
     }
     let out_root = config.out_root();
+    let mut errors = Vec::new();
+    // The maps come first: the Reeb options that follow them read their files.
+    let fmap = params.functional_map.as_ref().filter(|f| f.any());
+    if let Some(fp) = fmap {
+        let (out, cancelled) = FunctionalMapStage::new(scene, fp, out_root, sink, cancel).run();
+        outcome.artifacts.extend(out.artifacts);
+        errors.extend(out.errors);
+        if cancelled {
+            outcome.cancelled = true;
+            outcome.error = (!errors.is_empty()).then(|| errors.join("; "));
+            return outcome;
+        }
+    }
     let mut stages: Vec<Box<dyn FrameStage + '_>> = Vec::new();
     if let Some(bg) = params.basic_geometry.as_ref().filter(|b| b.compute) {
         stages.push(Box::new(BasicGeometryStage::new(scene, bg, out_root, sink)));
@@ -147,18 +161,18 @@ fn run_scene(config: &RunConfig, scene: &Scene, sink: &dyn Sink, cancel: &Cancel
             Ok(stage) => stages.push(Box::new(stage)),
             Err(e) => {
                 log(LogLevel::Error, e.clone());
-                outcome.error = Some(e);
+                errors.push(e);
+                outcome.error = Some(errors.join("; "));
                 return outcome;
             }
         }
     }
     let graph_analysis = graph_stage::GraphAnalysis::requested(params);
-    if stages.is_empty() && graph_analysis.is_none() {
+    if stages.is_empty() && graph_analysis.is_none() && fmap.is_none() {
         log(LogLevel::Warn, "nothing to compute for this scene (every analysis is off)".into());
         return outcome;
     }
 
-    let mut errors = Vec::new();
     if !stages.is_empty() {
         let (read_errors, cancelled) = run_frames(scene, &stages, sink, cancel);
         errors.extend(read_errors);

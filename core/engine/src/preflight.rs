@@ -1,7 +1,8 @@
 //! Checks a config against the data before anything runs: explicit vertex
-//! indices of the Reeb options must exist in the frames they apply to, so a
-//! bad index is a config error naming the parameter (and the daemon's
-//! `INVALID_ARGUMENT`), not a failure halfway through a run.
+//! indices of the Reeb options and explicit `Functional_Map.landmarks` must
+//! exist in the frames they apply to, so a bad index is a config error
+//! naming the parameter (and the daemon's `INVALID_ARGUMENT`), not a failure
+//! halfway through a run.
 //!
 //! Only frames that an explicit index applies to are read, and only when the
 //! config has explicit indices; unreadable frames are left to the run, which
@@ -26,6 +27,7 @@ impl RunConfig {
 }
 
 fn check_scene(config: &RunConfig, params: &SceneParams, scene: &scenes::Scene, prefix: &str) -> Result<(), ConfigError> {
+    check_landmarks(config, params, scene, prefix)?;
     let Some(reeb) = params.reeb.as_ref().filter(|r| r.compute) else { return Ok(()) };
     let options = [("source_idx", &reeb.source), ("sink_idx", &reeb.sink), ("vertex_ref_index", &reeb.vertex_ref)];
     // With source_follow, only the first frame's vertices are given.
@@ -57,6 +59,38 @@ fn check_scene(config: &RunConfig, params: &SceneParams, scene: &scenes::Scene, 
                     found: format!("vertex {largest}"),
                 });
             }
+        }
+    }
+    Ok(())
+}
+
+/// Explicit landmark lists against the vertex counts of both frames of each pair.
+fn check_landmarks(config: &RunConfig, params: &SceneParams, scene: &scenes::Scene, prefix: &str) -> Result<(), ConfigError> {
+    let Some(fm) = params.functional_map.as_ref().filter(|f| f.any() && f.landmarks.is_explicit()) else { return Ok(()) };
+    let field = format!("{prefix}Functional_Map.landmarks");
+    let mut counts: Vec<Option<usize>> = vec![None; scene.frames.len()];
+    let mut count = |i: usize| -> Option<usize> {
+        if counts[i].is_none() {
+            counts[i] = dynmesh_meshio::read_mesh(&scene.frames[i]).ok().map(|m| m.n_vertices());
+        }
+        counts[i]
+    };
+    for p in 0..scene.frames.len().saturating_sub(1) {
+        if fm.landmarks.resolve(p).is_none() {
+            continue;
+        }
+        let (Some(n1), Some(n2)) = (count(p), count(p + 1)) else { continue };
+        if let Err(e) = fm.landmarks.check(p, n1, n2, &field) {
+            return Err(ConfigError::Invalid {
+                source_name: config.source_name().to_string(),
+                field,
+                expected: format!(
+                    "vertex indices of {} ({n1} vertices) and {} ({n2} vertices)",
+                    scene.frame_name(p),
+                    scene.frame_name(p + 1)
+                ),
+                found: e.to_string(),
+            });
         }
     }
     Ok(())

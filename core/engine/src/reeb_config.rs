@@ -318,21 +318,21 @@ impl Cx {
         as_bool(v).ok_or_else(|| self.invalid(f, "a bool (True/False)", v))
     }
 
-    fn string(&self, v: &Value, f: &str, expected: &str) -> Result<String, ConfigError> {
+    pub(crate) fn string(&self, v: &Value, f: &str, expected: &str) -> Result<String, ConfigError> {
         match v {
             Value::String(s) => Ok(s.trim().to_string()),
             other => Err(self.invalid(f, expected, other)),
         }
     }
 
-    fn positive_int(&self, v: &Value, f: &str) -> Result<usize, ConfigError> {
+    pub(crate) fn positive_int(&self, v: &Value, f: &str) -> Result<usize, ConfigError> {
         match v {
             Value::Number(n) => n.as_u64().filter(|&x| x > 0).and_then(|x| usize::try_from(x).ok()).ok_or_else(|| self.invalid(f, "a positive integer", v)),
             other => Err(self.invalid(f, "a positive integer", other)),
         }
     }
 
-    fn positive_float(&self, v: &Value, f: &str) -> Result<f64, ConfigError> {
+    pub(crate) fn positive_float(&self, v: &Value, f: &str) -> Result<f64, ConfigError> {
         let x = match v {
             Value::Number(n) => n.as_f64(),
             Value::String(s) => s.trim().parse::<f64>().ok(),
