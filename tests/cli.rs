@@ -368,6 +368,18 @@ fn functional_map_run_writes_every_spec_output() {
     let phys = read_csv(&res.join("Physical_fields/global_physical_metrics.csv"));
     assert_eq!(phys.len(), 3);
     assert!(phys[0].contains(&"p2p_injectivity".to_string()) && phys[0].contains(&"collapsed_faces_fraction".to_string()));
+    // Deterministic eigenvector signs and bases: a second run writes the
+    // same maps and the same map-similarity table, byte for byte.
+    let keep = |rel: &str| std::fs::read(res.join(rel)).unwrap();
+    let first: Vec<Vec<u8>> = ["Transform_Matrices/FMC_T0000_T0001.npy", "Transform_Matrices/FMV_T0002_T0001.npy", "Isometric_analysis/heatmap_similarity.csv"]
+        .iter()
+        .map(|r| keep(r))
+        .collect();
+    let o = dynmesh().args(["run", "--config"]).arg(d.path().join("c.yaml")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    for (r, before) in ["Transform_Matrices/FMC_T0000_T0001.npy", "Transform_Matrices/FMV_T0002_T0001.npy", "Isometric_analysis/heatmap_similarity.csv"].iter().zip(&first) {
+        assert_eq!(&keep(r), before, "{r} differs between two runs");
+    }
     // The figures can be drawn again from the CSV alone.
     let plots = res.join("Physical_fields/Plots");
     std::fs::remove_dir_all(&plots).unwrap();
@@ -407,4 +419,21 @@ fn a_shuffled_copy_is_recovered_and_its_map_feeds_the_reeb_options() {
     let f1 = read_field(&d.path().join("Results/camel/Reeb_Graphs/Scalar_T0001.npy"));
     let zero = f1.iter().filter(|x| x.abs() < 1e-12).count();
     assert!(zero >= exact, "{zero} zero displacements, {exact} exact matches");
+}
+
+#[test]
+fn a_bad_frame_fails_only_the_pairs_it_belongs_to() {
+    let d = tree(&[("scene1", &[(0, "model_0.obj"), (1, "model_1.obj"), (2, "model_2.obj")])]);
+    std::fs::write(d.path().join("Mesh_models/scene1/model_3.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n").unwrap();
+    let yaml = "Data: {path_str: './Mesh_models'}\nFunctional_Map:\n  matrix_tranformation: True\n  diagonal_analysis: True\n  k_eigenfunctions: 10\n  k_eigenvalues: 20\n  fm_params: {refine: none}\n";
+    std::fs::write(d.path().join("c.yaml"), yaml).unwrap();
+    let o = dynmesh().args(["run", "--config"]).arg(d.path().join("c.yaml")).output().unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("model_3.obj:4"), "the error names the file and line: {}", stderr(&o));
+    let maps = d.path().join("Results/scene1/Transform_Matrices");
+    assert!(maps.join("FMC_T0000_T0001.npy").exists() && maps.join("FMC_T0001_T0002.npy").exists());
+    assert!(!maps.join("FMC_T0002_T0003.npy").exists());
+    assert_eq!(read_csv(&maps.join("functional_maps.csv")).len(), 3);
+    assert_eq!(npy(&maps.join("FMC_T0000_T0001.npy")).shape(), [10, 10], "refine: none keeps the fitted size");
+    assert_eq!(read_csv(&d.path().join("Results/scene1/Diagonal_analysis/diagonal_metrics.csv")).len(), 3);
 }

@@ -42,8 +42,13 @@ def test_extra_sections_are_dicts():
     )
     assert "Functional_Map:\n  k_eigenfunctions: [10, 10]\n  landmarks: null\n" in text
     assert "  fm_params:\n    symmetry_mode: \"landmarks\"\n    landmark_params:\n      n_landmarks: 12\n" in text
-    with pytest.raises(TypeError, match="matrix_tranformation"):
-        build_config("/data", matrix_tranformation=True)
+    # The spec's flat keywords build the same section.
+    flat = build_config("/data", matrix_tranformation=True, k_eigenfunctions=(10, 10), descriptor="WKS+HKS")
+    assert "Functional_Map:\n  matrix_tranformation: true\n  k_eigenfunctions: [10, 10]\n  descriptor: \"WKS+HKS\"\n" in flat
+    with pytest.raises(TypeError, match="matrix_tranformations"):
+        build_config("/data", matrix_tranformations=True)
+    with pytest.raises(TypeError, match="built from the keywords"):
+        build_config("/data", matrix_tranformation=True, Functional_Map={"k_eigenvalues": 50})
     with pytest.raises(TypeError, match="Data"):
         build_config("/data", Data={"path_str": "x"})
 
