@@ -5,13 +5,19 @@
 //! truth: consecutive frames move little).
 //!
 //! `CARGO_TARGET_DIR=/work/target-fit cargo bench -p dynmesh-maps --bench fit`
+//! (append `-- fit-only` to stop after the fit timings).
+//!
+//! The fit is timed with the 53 descriptor columns of the engine's default
+//! descriptors and with 300 landmark-localised columns appended (353, the
+//! engine's recommended configuration with 12 landmarks × 25 scales).
 //!
 //! The Python reference (pyFM) timing the same steps is `benches/fit_pyfm.py`.
 #![allow(clippy::unwrap_used)]
 
 use dynmesh_maps::{
     DescriptorParams, DescriptorSpec, FitProblem, FitWeights, MapSide, NnSearch, Refine,
-    RefineOptions, compute_descriptors, fm_to_p2p, refine, zoomout,
+    RefineOptions, compute_descriptors, descriptor_operators, fm_to_p2p, hks_default_times,
+    orientation_operators, refine, zoomout,
 };
 use dynmesh_spectral::{EigenOptions, eigenpairs};
 use std::path::PathBuf;
@@ -92,6 +98,32 @@ fn mean_error(mesh: &dynmesh_mesh::TriMesh, truth: &[u32], p2p: &[u32]) -> f64 {
     s / p2p.len() as f64 / dynmesh_mesh::operators::area(mesh).sqrt()
 }
 
+/// `base` followed by 300 landmark-localised columns: the heat kernels
+/// `Σ_j e^{−t λ_j} φ_j(x) φ_j(l)` at 12 fixed vertices `l` and 25 HKS
+/// times, scaled to a total `L²(M)` energy of 1 (as the engine does).
+fn with_landmark_block(base: &[f64], ep: &dynmesh_spectral::Eigenpairs) -> Vec<f64> {
+    let n = ep.n;
+    let times = hks_default_times(&ep.values, 25).unwrap();
+    let mut extra = Vec::with_capacity(n * 300);
+    for l in 0..12 {
+        let v = (l * 397 + 11) % n;
+        for &t in &times {
+            let w: Vec<f64> = (0..ep.k)
+                .map(|j| (-t * ep.values[j]).exp() * ep.vectors[v + n * j])
+                .collect();
+            extra.extend((0..n).map(|i| (0..ep.k).map(|j| w[j] * ep.vectors[i + n * j]).sum::<f64>()));
+        }
+    }
+    let energy: f64 = extra
+        .chunks(n)
+        .map(|col| col.iter().zip(&ep.mass).map(|(x, m)| m * x * x).sum::<f64>())
+        .sum();
+    let s = energy.sqrt().recip();
+    let mut out = base.to_vec();
+    out.extend(extra.iter().map(|x| x * s));
+    out
+}
+
 fn main() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/Mesh_models/scene1");
     let m1 = dynmesh_meshio::read_mesh(&dir.join("model_0.obj")).unwrap();
@@ -141,26 +173,49 @@ fn main() {
         w_orient: 0.0,
         ..Default::default()
     };
-    let (t, _) = median(20, || FitProblem::new(s1, s2, &no_orient).unwrap());
-    println!("fit K=20 operators, no orientation   {}", ms(t));
-    let (t, c0) = median(20, || {
-        FitProblem::new(s1, s2, &no_orient)
-            .unwrap()
-            .solve()
-            .unwrap()
-    });
-    println!("fit K=20 total, no orientation       {}", ms(t));
-    let (t, _) = median(20, || {
-        FitProblem::new(s1, s2, &FitWeights::default()).unwrap()
-    });
-    println!("fit K=20 operators, with orientation {}", ms(t));
-    let (t, c) = median(20, || {
-        FitProblem::new(s1, s2, &FitWeights::default())
-            .unwrap()
-            .solve()
-            .unwrap()
-    });
-    println!("fit K=20 total, with orientation     {}", ms(t));
+    // The engine's recommended configuration appends 12 landmarks × 25
+    // scales of landmark-localised columns: here heat kernels
+    // `Σ_j e^{−t λ_j} φ_j(x) φ_j(l)` at 12 fixed vertices and 25 HKS times.
+    let l1 = with_landmark_block(&d1.data, &ep1);
+    let l2 = with_landmark_block(&d2.data, &ep2);
+    let s1l = MapSide {
+        descriptors: &l1,
+        ..s1
+    };
+    let s2l = MapSide {
+        descriptors: &l2,
+        ..s2
+    };
+    let mut c = None;
+    let mut c0 = None;
+    for (label, a, b) in [("", s1, s2), (" +300", s1l, s2l)] {
+        let p = a.descriptors.len() / m1.n_vertices();
+        let (t, _) = median(9, || descriptor_operators(&ep1, k, a.descriptors).unwrap());
+        println!("fit K=20 {p:3} cols: D_m (one mesh)        {}", ms(t));
+        let (t, _) = median(9, || {
+            orientation_operators(&m1, &ep1, k, a.descriptors, false).unwrap()
+        });
+        println!("fit K=20 {p:3} cols: O_m (one mesh)        {}", ms(t));
+        for (what, w) in [("no orientation  ", no_orient), ("with orientation", FitWeights::default())] {
+            let (t, pb) = median(15, || FitProblem::new(a, b, &w).unwrap());
+            println!("fit K=20 {p:3} cols: new, {what}  {}", ms(t));
+            let (t, _) = median(15, || pb.normal_matrix());
+            println!("fit K=20 {p:3} cols: normal matrix, {what}  {}", ms(t));
+            let (t, fit) = median(15, || FitProblem::new(a, b, &w).unwrap().solve().unwrap());
+            println!("fit K=20 {p:3} cols: total, {what}{label}  {}", ms(t));
+            if label.is_empty() {
+                if w.w_orient > 0.0 {
+                    c = Some(fit);
+                } else {
+                    c0 = Some(fit);
+                }
+            }
+        }
+    }
+    let (c, c0) = (c.unwrap(), c0.unwrap());
+    if std::env::args().any(|a| a == "fit-only") {
+        return;
+    }
 
     let (t, p20) = median(20, || fm_to_p2p(&c, &ep1, &ep2).unwrap());
     println!(
