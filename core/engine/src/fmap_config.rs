@@ -9,7 +9,7 @@
 use serde_norway::Value;
 
 use dynmesh_landmarks::{LandmarkParams, LandmarkSpec, MatchMode, Nested};
-use dynmesh_maps::{DescriptorSpec, Family, ICP_MAX_ITERATIONS, Refine};
+use dynmesh_maps::{DescriptorSpec, Family, FitWeights, ICP_MAX_ITERATIONS, Refine};
 
 use crate::config::{ConfigError, Cx, describe};
 
@@ -38,26 +38,6 @@ impl SymmetryMode {
             "none".into()
         } else {
             parts.join("+")
-        }
-    }
-}
-
-/// `fm_params['fit_params']`: the weights of the energy terms.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FitWeightsParams {
-    pub w_descr: f64,
-    pub w_lap: f64,
-    pub w_dcomm: f64,
-    pub w_orient: f64,
-}
-
-impl Default for FitWeightsParams {
-    fn default() -> Self {
-        Self {
-            w_descr: 1e-1,
-            w_lap: 1e-3,
-            w_dcomm: 1.0,
-            w_orient: 1.0,
         }
     }
 }
@@ -99,7 +79,8 @@ pub struct FunctionalMapParams {
     pub k_smooth: usize,
     /// `xyz_weight` (default 0.3): share of the XYZ block added by `extrinsic`.
     pub xyz_weight: f64,
-    pub fit: FitWeightsParams,
+    /// `fit_params` (pyFM's defaults; the orientation term is on only with `symmetry_mode: orientation`).
+    pub fit: FitWeights,
     /// `refine` (default `'auto'`).
     pub refine: Refine,
     /// `dt` (default 1.0): time between frames, scales velocities and accelerations.
@@ -131,7 +112,7 @@ impl Default for FunctionalMapParams {
             max_l: None,
             k_smooth: 30,
             xyz_weight: 0.3,
-            fit: FitWeightsParams::default(),
+            fit: FitWeights::default(),
             refine: Refine::Auto,
             dt: 1.0,
             verbose: false,
@@ -681,7 +662,7 @@ mod tests {
             vec![(Family::Wks, 0.5), (Family::Hks, 0.5)]
         );
         assert_eq!(p.refine, Refine::Auto);
-        assert_eq!(p.fit, FitWeightsParams::default());
+        assert_eq!(p.fit, FitWeights::default());
         assert_eq!(p.landmark_params, LandmarkParams::default());
         assert_eq!(p.symmetry.name(), "none");
     }
@@ -708,11 +689,12 @@ mod tests {
         );
         assert_eq!(
             p.fit,
-            FitWeightsParams {
+            FitWeights {
                 w_descr: 1.0,
                 w_lap: 0.01,
                 w_dcomm: 0.5,
-                w_orient: 2.0
+                w_orient: 2.0,
+                ..FitWeights::default()
             }
         );
         assert_eq!(p.refine, Refine::ZoomOut { nit: 10, step: 5 });

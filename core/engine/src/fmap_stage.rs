@@ -29,8 +29,8 @@ use std::time::Instant;
 
 use dynmesh_landmarks::{DescriptorRows, LandmarkSpec, Pair, PrecomputedLandmarks};
 use dynmesh_maps::{
-    DescriptorParams, DescriptorSpec, Descriptors, Family, FitProblem, FitWeights, FunctionalMap,
-    MapSide, Orientation, RefineOptions, compute_descriptors, refine, required_eigenpairs,
+    DescriptorParams, DescriptorSpec, Descriptors, Family, FitProblem, FunctionalMap,
+    MapSide, RefineOptions, compute_descriptors, refine, required_eigenpairs,
     spectral_filters,
 };
 use dynmesh_mesh::TriMesh;
@@ -566,19 +566,10 @@ impl<'a> FunctionalMapStage<'a> {
         let (d1, d2) = self
             .pair_descriptors(a, b, pairs.as_deref().unwrap_or(&[]))
             .map_err(|e| format!("pair {label}: {e}"))?;
-        let fp = &self.params.fit;
-        let weights = FitWeights {
-            w_descr: fp.w_descr,
-            w_lap: fp.w_lap,
-            w_dcomm: fp.w_dcomm,
-            w_orient: if self.params.symmetry.orientation {
-                fp.w_orient
-            } else {
-                0.0
-            },
-            orientation: Orientation::Preserving,
-            ..FitWeights::default()
-        };
+        let mut weights = self.params.fit;
+        if !self.params.symmetry.orientation {
+            weights.w_orient = 0.0;
+        }
         let t0 = Instant::now();
         let src = MapSide {
             mesh: &a.mesh,

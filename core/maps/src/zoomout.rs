@@ -539,6 +539,353 @@ pub fn refine(
     }
 }
 
+/// Default weight of the aligned coordinates in the joint embedding of
+/// [`refine_extrinsic`] (module doc, "Extrinsic refinement").
+pub const EXTRINSIC_DEFAULT_WEIGHT: f64 = 2.0;
+
+/// The extrinsic term of [`refine_extrinsic`]: how much the aligned vertex
+/// coordinates weigh in the nearest-neighbour searches of the refinement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExtrinsicTerm {
+    /// Weight `w` of the coordinates (relative to √area) against the
+    /// spectral rows (relative to `√(k/area)`); `0` disables the term (the
+    /// result is then exactly [`refine`]'s). Default
+    /// [`EXTRINSIC_DEFAULT_WEIGHT`].
+    pub weight: f64,
+    /// Re-align mesh 1 rigidly onto mesh 2 (mass-weighted Kabsch fit of the
+    /// current point-to-point map, rotation + translation, no reflection)
+    /// before every search (default `true`). Off, the frames are used as
+    /// given.
+    pub realign: bool,
+}
+
+impl Default for ExtrinsicTerm {
+    fn default() -> Self {
+        Self {
+            weight: EXTRINSIC_DEFAULT_WEIGHT,
+            realign: true,
+        }
+    }
+}
+
+/// The joint (spectral + aligned coordinates) embedding of both meshes.
+struct Joint<'a> {
+    x1: &'a [[f64; 3]],
+    x2: &'a [[f64; 3]],
+    mass2: &'a [f64],
+    area2: f64,
+    /// `w / √area2`.
+    wx: f64,
+    realign: bool,
+    rot: [[f64; 3]; 3],
+    tr: [f64; 3],
+}
+
+impl<'a> Joint<'a> {
+    fn new(
+        mesh1: &'a TriMesh,
+        mesh2: &'a TriMesh,
+        ep2: &'a Eigenpairs,
+        term: &ExtrinsicTerm,
+    ) -> Result<Self, MapsError> {
+        if !(term.weight.is_finite() && term.weight >= 0.0) {
+            return Err(MapsError::BadParameter {
+                name: "extrinsic weight",
+                value: term.weight.to_string(),
+                reason: "expected a finite number ≥ 0",
+            });
+        }
+        if mesh2.n_vertices() != ep2.n {
+            return Err(MapsError::LengthMismatch {
+                what: "mesh 2 vertices vs eigenpairs rows",
+                expected: ep2.n,
+                got: mesh2.n_vertices(),
+            });
+        }
+        let area2: f64 = ep2.mass.iter().sum();
+        if !(area2.is_finite() && area2 > 0.0) {
+            return Err(MapsError::BadParameter {
+                name: "mass of mesh 2",
+                value: area2.to_string(),
+                reason: "the total area must be positive",
+            });
+        }
+        Ok(Self {
+            x1: mesh1.vertices(),
+            x2: mesh2.vertices(),
+            mass2: &ep2.mass,
+            area2,
+            wx: term.weight / area2.sqrt(),
+            realign: term.realign,
+            rot: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            tr: [0.0; 3],
+        })
+    }
+
+    /// `n × (k + 3)` row-major: `√(area2/k)·spec_i, wx·x_i` (`x` moved by
+    /// the current rigid alignment when `moved`).
+    fn rows(&self, spec: &[f64], stride: usize, k: usize, x: &[[f64; 3]], moved: bool) -> Vec<f64> {
+        let n = x.len();
+        let d = k + 3;
+        let s = (self.area2 / k.max(1) as f64).sqrt();
+        let mut out = vec![0.0; n * d];
+        out.par_chunks_mut(d).enumerate().for_each(|(i, r)| {
+            for (o, &v) in r[..k].iter_mut().zip(&spec[i * stride..i * stride + k]) {
+                *o = s * v;
+            }
+            let p = x[i];
+            let q = if moved {
+                let m = &self.rot;
+                [0, 1, 2].map(|a| m[a][0] * p[0] + m[a][1] * p[1] + m[a][2] * p[2] + self.tr[a])
+            } else {
+                p
+            };
+            for a in 0..3 {
+                r[k + a] = self.wx * q[a];
+            }
+        });
+        out
+    }
+
+    /// Mass-weighted rigid fit `x2_j ≈ R x1_{p2p[j]} + t` (proper rotation).
+    fn fit_rigid(&mut self, p2p: &[u32]) -> Result<(), MapsError> {
+        if !self.realign {
+            return Ok(());
+        }
+        let (mut c1, mut c2, mut wsum) = ([0.0; 3], [0.0; 3], 0.0);
+        for (j, &i) in p2p.iter().enumerate() {
+            let w = self.mass2[j];
+            let (a, b) = (self.x1[i as usize], self.x2[j]);
+            for t in 0..3 {
+                c1[t] += w * a[t];
+                c2[t] += w * b[t];
+            }
+            wsum += w;
+        }
+        for t in 0..3 {
+            c1[t] /= wsum;
+            c2[t] /= wsum;
+        }
+        let mut h = [[0.0; 3]; 3];
+        for (j, &i) in p2p.iter().enumerate() {
+            let w = self.mass2[j];
+            let (a, b) = (self.x1[i as usize], self.x2[j]);
+            for r in 0..3 {
+                for c in 0..3 {
+                    h[r][c] += w * (a[r] - c1[r]) * (b[c] - c2[c]);
+                }
+            }
+        }
+        let m = Mat::<f64>::from_fn(3, 3, |r, c| h[r][c]);
+        let svd = m
+            .svd()
+            .map_err(|_| MapsError::Solver("SVD of the rigid alignment did not converge"))?;
+        let (u, v) = (svd.U(), svd.V());
+        // R = V diag(1, 1, d) Uᵀ, d = sign det(V Uᵀ).
+        let mut r0 = [[0.0; 3]; 3];
+        for a in 0..3 {
+            for b in 0..3 {
+                r0[a][b] = (0..3).map(|t| v[(a, t)] * u[(b, t)]).sum();
+            }
+        }
+        let det = r0[0][0] * (r0[1][1] * r0[2][2] - r0[1][2] * r0[2][1])
+            - r0[0][1] * (r0[1][0] * r0[2][2] - r0[1][2] * r0[2][0])
+            + r0[0][2] * (r0[1][0] * r0[2][1] - r0[1][1] * r0[2][0]);
+        let dsign = if det < 0.0 { -1.0 } else { 1.0 };
+        let mut rot = [[0.0; 3]; 3];
+        for a in 0..3 {
+            for b in 0..3 {
+                rot[a][b] = v[(a, 0)] * u[(b, 0)]
+                    + v[(a, 1)] * u[(b, 1)]
+                    + dsign * v[(a, 2)] * u[(b, 2)];
+            }
+        }
+        if rot.iter().flatten().any(|x| !x.is_finite()) {
+            return Ok(());
+        }
+        let tr = [0, 1, 2].map(|a| c2[a] - (rot[a][0] * c1[0] + rot[a][1] * c1[1] + rot[a][2] * c1[2]));
+        self.rot = rot;
+        self.tr = tr;
+        Ok(())
+    }
+}
+
+/// The point-to-point map of `c` in the joint embedding (exact search, or
+/// the graph descent from `init`).
+#[allow(clippy::too_many_arguments)]
+fn joint_p2p(
+    joint: &Joint<'_>,
+    c: &FunctionalMap,
+    phi1: &[f64],
+    stride1: usize,
+    phi2: &[f64],
+    stride2: usize,
+    descent: Option<(&SearchGraph, &[u32])>,
+) -> Vec<u32> {
+    let (n1, n2) = (joint.x1.len(), joint.x2.len());
+    let e = embed_rows(c, phi1, n1, stride1);
+    let src = joint.rows(&e, c.k2, c.k2, joint.x1, true);
+    let tgt = joint.rows(phi2, stride2, c.k2, joint.x2, false);
+    let d = c.k2 + 3;
+    match descent {
+        Some((g, init)) => {
+            let s32: Vec<f32> = src.iter().map(|&x| x as f32).collect();
+            let t32: Vec<f32> = tgt.iter().map(|&x| x as f32).collect();
+            nn_descent(&s32, d, &t32, d, g, init)
+        }
+        None => nn_exact(
+            Rows {
+                data: &src,
+                n: n1,
+                dim: d,
+                stride: d,
+            },
+            Rows {
+                data: &tgt,
+                n: n2,
+                dim: d,
+                stride: d,
+            },
+        ),
+    }
+}
+
+/// ZoomOut whose nearest-neighbour searches are made in the joint
+/// embedding `[√(A2/k)·CΦ1ᵀ, (w/√A2)·(R x1 + t)]` vs
+/// `[√(A2/k)·Φ2ᵀ, (w/√A2)·x2]` (module doc, "Extrinsic refinement");
+/// `nit = 0` gives the joint point-to-point map of `c` itself.
+#[allow(clippy::too_many_arguments)]
+pub fn zoomout_extrinsic(
+    c: &FunctionalMap,
+    mesh1: &TriMesh,
+    mesh2: &TriMesh,
+    ep1: &Eigenpairs,
+    ep2: &Eigenpairs,
+    nit: usize,
+    step: usize,
+    opts: &RefineOptions,
+    term: &ExtrinsicTerm,
+) -> Result<RefinedMap, MapsError> {
+    check_sizes(c, ep1, ep2, mesh1)?;
+    let mut joint = Joint::new(mesh1, mesh2, ep2, term)?;
+    let grow = nit.checked_mul(step).ok_or(MapsError::BadParameter {
+        name: "refine",
+        value: format!("({nit}, {step})"),
+        reason: "nit·step overflows",
+    })?;
+    let kmax1 = c.k1.saturating_add(grow);
+    let kmax2 = c.k2.saturating_add(grow);
+    if ep1.k < kmax1 {
+        return Err(MapsError::TooFewEigenpairs {
+            what: "ZoomOut (mesh 1)",
+            needed: kmax1,
+            got: ep1.k,
+        });
+    }
+    if ep2.k < kmax2 {
+        return Err(MapsError::TooFewEigenpairs {
+            what: "ZoomOut (mesh 2)",
+            needed: kmax2,
+            got: ep2.k,
+        });
+    }
+    let phi1 = basis_rows(ep1, kmax1)?;
+    let phi2 = basis_rows(ep2, kmax2)?;
+    let graph = (opts.search == NnSearch::WarmStart && nit > 1).then(|| SearchGraph::new(mesh1));
+    let mut cur = c.clone();
+    let mut p2p = joint_p2p(&joint, &cur, &phi1, kmax1, &phi2, kmax2, None);
+    if joint.realign {
+        joint.fit_rigid(&p2p)?;
+        p2p = joint_p2p(&joint, &cur, &phi1, kmax1, &phi2, kmax2, None);
+    }
+    for it in 0..nit {
+        cur = p2p_to_fm_rows(&p2p, &phi1, kmax1, cur.k1 + step, ep2, cur.k2 + step);
+        joint.fit_rigid(&p2p)?;
+        let descent = match &graph {
+            Some(g) if it + 1 < nit => Some((g, p2p.as_slice())),
+            _ => None,
+        };
+        p2p = joint_p2p(&joint, &cur, &phi1, kmax1, &phi2, kmax2, descent);
+    }
+    check_p2p(&p2p, ep1.n, ep2.n)?;
+    Ok(RefinedMap {
+        map: cur,
+        p2p_21: p2p,
+        iterations: nit,
+    })
+}
+
+/// ICP at fixed size with the searches in the joint embedding.
+#[allow(clippy::too_many_arguments)]
+fn icp_extrinsic(
+    c: &FunctionalMap,
+    mesh1: &TriMesh,
+    mesh2: &TriMesh,
+    ep1: &Eigenpairs,
+    ep2: &Eigenpairs,
+    max_iter: usize,
+    term: &ExtrinsicTerm,
+) -> Result<RefinedMap, MapsError> {
+    check_sizes(c, ep1, ep2, mesh1)?;
+    let mut joint = Joint::new(mesh1, mesh2, ep2, term)?;
+    let phi1 = basis_rows(ep1, c.k1)?;
+    let phi2 = basis_rows(ep2, c.k2)?;
+    let mut cur = c.clone();
+    let mut p2p = joint_p2p(&joint, &cur, &phi1, c.k1, &phi2, c.k2, None);
+    let mut iterations = 0;
+    for _ in 0..max_iter {
+        let proj = p2p_to_fm_rows(&p2p, &phi1, c.k1, c.k1, ep2, c.k2);
+        cur = nearest_orthogonal(&proj)?;
+        joint.fit_rigid(&p2p)?;
+        iterations += 1;
+        let next = joint_p2p(&joint, &cur, &phi1, c.k1, &phi2, c.k2, None);
+        let same = next == p2p;
+        p2p = next;
+        if same {
+            break;
+        }
+    }
+    Ok(RefinedMap {
+        map: cur,
+        p2p_21: p2p,
+        iterations,
+    })
+}
+
+/// [`refine`] with the extrinsic term (module doc, "Extrinsic
+/// refinement"): the same schedule (`'auto'`, `(nit, step)`, `'icp'`,
+/// `none`), every nearest-neighbour search made in the joint embedding of
+/// the spectral rows and the aligned vertex coordinates of both meshes
+/// (the frames of a sequence are aligned). `term.weight == 0` is exactly
+/// [`refine`]. The result's `p2p_21` is the joint map of the final `C`
+/// (not the purely spectral one).
+#[allow(clippy::too_many_arguments)]
+pub fn refine_extrinsic(
+    c: &FunctionalMap,
+    mesh1: &TriMesh,
+    mesh2: &TriMesh,
+    ep1: &Eigenpairs,
+    ep2: &Eigenpairs,
+    refine_choice: &Refine,
+    opts: &RefineOptions,
+    term: &ExtrinsicTerm,
+) -> Result<RefinedMap, MapsError> {
+    if term.weight == 0.0 {
+        return refine(c, mesh1, ep1, ep2, refine_choice, opts);
+    }
+    match *refine_choice {
+        Refine::None => zoomout_extrinsic(c, mesh1, mesh2, ep1, ep2, 0, 1, opts, term),
+        Refine::ZoomOut { nit, step } => {
+            zoomout_extrinsic(c, mesh1, mesh2, ep1, ep2, nit, step, opts, term)
+        }
+        Refine::Auto => {
+            let (nit, step) = auto_schedule(c.k1, c.k2, ep1.k.min(ep2.k), ep1.n.min(ep2.n));
+            zoomout_extrinsic(c, mesh1, mesh2, ep1, ep2, nit, step, opts, term)
+        }
+        Refine::Icp { max_iter } => icp_extrinsic(c, mesh1, mesh2, ep1, ep2, max_iter, term),
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
