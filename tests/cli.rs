@@ -437,3 +437,33 @@ fn a_bad_frame_fails_only_the_pairs_it_belongs_to() {
     assert_eq!(npy(&maps.join("FMC_T0000_T0001.npy")).shape(), [10, 10], "refine: none keeps the fitted size");
     assert_eq!(read_csv(&d.path().join("Results/scene1/Diagonal_analysis/diagonal_metrics.csv")).len(), 3);
 }
+
+#[test]
+fn precomputed_landmarks_are_read_from_the_results_folder_and_used() {
+    let d = tree(&[("scene1", &[(0, "model_0.obj"), (1, "model_1.obj"), (2, "model_2.obj")])]);
+    let results = d.path().join("Results/scene1");
+    std::fs::create_dir_all(&results).unwrap();
+    let landmarks = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/landmarks/landmark.npy");
+    std::fs::copy(&landmarks, results.join("landmark.npy")).unwrap();
+    let yaml = "Data: {path_str: './Mesh_models'}\nFunctional_Map:\n  matrix_tranformation: True\n  k_eigenfunctions: (10,10)\n  k_eigenvalues: 30\n  descriptor: 'WKS+HKS'\n  landmarks: 'precomputed'\n  fm_params: {refine: none, subsample_step: 5}\n";
+    std::fs::write(d.path().join("c.yaml"), yaml).unwrap();
+    let o = dynmesh().args(["run", "--config"]).arg(d.path().join("c.yaml")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The object array (9 transformations x 17 pairs) as the int64 copy has it.
+    let expected = npy(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/landmarks/landmark_int64.npy"));
+    assert_eq!(expected.shape(), [9, 17, 2]);
+    let expected = expected.as_i64().unwrap();
+    for t in 0..2 {
+        let used = npy(&results.join(format!("Landmarks/landmarks_T{t:04}_T{:04}.npy", t + 1)));
+        assert_eq!(used.shape(), [17, 2]);
+        assert_eq!(used.as_i64().unwrap(), &expected[t * 34..(t + 1) * 34]);
+    }
+    let table = read_csv(&results.join("Transform_Matrices/functional_maps.csv"));
+    let c = table[0].iter().position(|c| c == "n_landmarks").unwrap();
+    assert_eq!(table[1][c], "17");
+    // Without the file the run stops with an error naming it.
+    std::fs::remove_file(results.join("landmark.npy")).unwrap();
+    let o = dynmesh().args(["run", "--config"]).arg(d.path().join("c.yaml")).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("landmark.npy"), "{}", stderr(&o));
+}
