@@ -201,6 +201,8 @@ fn main() {
             println!("fit K=20 {p:3} cols: new, {what}  {}", ms(t));
             let (t, _) = median(15, || pb.normal_matrix());
             println!("fit K=20 {p:3} cols: normal matrix, {what}  {}", ms(t));
+            let (t, _) = median(15, || pb.solve().unwrap());
+            println!("fit K=20 {p:3} cols: solve, {what}  {}", ms(t));
             let (t, fit) = median(15, || FitProblem::new(a, b, &w).unwrap().solve().unwrap());
             println!("fit K=20 {p:3} cols: total, {what}{label}  {}", ms(t));
             if label.is_empty() {

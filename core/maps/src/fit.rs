@@ -893,7 +893,7 @@ pub fn fit_functional_map(
 mod tests {
     use super::*;
     use crate::p2p::{fm_to_p2p, p2p_to_fm};
-    use crate::test_util::{camel, mirror_symmetric_surface};
+    use crate::fixtures::{camel, mirror_symmetric_surface, symmetric_deformation};
     use crate::{DescriptorParams, DescriptorSpec, compute_descriptors};
     use dynmesh_spectral::{EigenOptions, eigenpairs};
 
@@ -1005,7 +1005,7 @@ mod tests {
         }
         // Energy / gradient consistency by central differences at a random point.
         let pb = FitProblem::new(s1, s2, &FitWeights::default()).unwrap();
-        let mut rng = crate::test_util::Lcg(11);
+        let mut rng = crate::fixtures::Lcg(11);
         let x: Vec<f64> = (0..k1 * k2).map(|_| rng.next() - 0.5).collect();
         let g = pb.gradient(&x).unwrap();
         let h = 1e-5;
@@ -1076,18 +1076,7 @@ mod tests {
         // Mesh 2: a mirror-symmetric non-rigid deformation of mesh 1 (same
         // connectivity), so the true map is the identity of the vertices and
         // `sigma` is its mirror.
-        let v2: Vec<[f64; 3]> = m1
-            .vertices()
-            .iter()
-            .map(|p| {
-                [
-                    p[0] * (1.0 + 0.1 * p[1]),
-                    p[1] + 0.08 * (1.5 * p[2]).sin(),
-                    p[2] + 0.05 * p[0] * p[0],
-                ]
-            })
-            .collect();
-        let m2 = m1.with_vertices(v2).unwrap();
+        let m2 = symmetric_deformation(&m1);
         let k = 12;
         let ep1 = eigenpairs(&m1, 30, &EigenOptions::default()).unwrap();
         let ep2 = eigenpairs(&m2, 30, &EigenOptions::default()).unwrap();

@@ -99,8 +99,8 @@ pub mod operators;
 pub mod p2p;
 pub mod zoomout;
 
-#[cfg(test)]
-mod test_util;
+#[cfg(any(test, feature = "fixtures"))]
+pub mod fixtures;
 
 pub use descriptor_spec::{
     DescriptorParams, DescriptorSpec, Descriptors, FamilyBlock, SpecError, compute_descriptors,
@@ -120,8 +120,9 @@ pub use operators::{
 };
 pub use p2p::{fm_to_p2p, nearest_neighbors, p2p_to_fm};
 pub use zoomout::{
-    AUTO_MAX_ITERATIONS, AUTO_MAX_K, AUTO_VERTICES_PER_EIGENFUNCTION, ICP_MAX_ITERATIONS, NnSearch,
-    Refine, RefineOptions, RefinedMap, auto_schedule, icp, refine, required_eigenpairs, zoomout,
+    AUTO_MAX_ITERATIONS, AUTO_MAX_K, AUTO_VERTICES_PER_EIGENFUNCTION, EXTRINSIC_DEFAULT_WEIGHT,
+    ExtrinsicTerm, ICP_MAX_ITERATIONS, NnSearch, Refine, RefineOptions, RefinedMap, auto_schedule,
+    icp, refine, refine_extrinsic, required_eigenpairs, zoomout, zoomout_extrinsic,
 };
 
 /// Everything that can go wrong while computing descriptors, fitting,

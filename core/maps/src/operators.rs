@@ -24,6 +24,18 @@
 //! non-manifold and inconsistently oriented meshes need nothing special.
 //! The result equals the face-gradient construction of pyFM (checked in the
 //! tests against [`dynmesh_mesh::operators::face_gradient`]).
+//!
+//! # Antisymmetry
+//! Per face, `T_ab + T_ba = −Σ_{u→v} (f(v) − f(u))·q_uv(a, b)` over the
+//! face's three directed edges, with the symmetric
+//! `q_uv(a, b) = 2φ_a(u)φ_b(u) + φ_a(u)φ_b(v) + φ_a(v)φ_b(u) + 2φ_a(v)φ_b(v)`
+//! (the discrete integration by parts of `∫φ_a⟨n×∇f, ∇φ_b⟩`). On an edge
+//! shared by two consistently oriented faces the two terms cancel, so on a
+//! closed oriented manifold `O` is exactly antisymmetric. Only the upper
+//! triangle is assembled (half the GEMM), and the lower one is
+//! `O[b, a] = S[a, b] − O[a, b]` with `S = O + Oᵀ` summed over the
+//! unmatched edges (boundary, non-manifold, inconsistently oriented or next
+//! to a degenerate face): exact on every mesh, no special case.
 
 use crate::MapsError;
 use dynmesh_mesh::TriMesh;
@@ -35,7 +47,7 @@ use faer::{Accum, MatMut, MatRef, Par};
 /// Per-vertex blocks are built and multiplied in chunks of this many
 /// vertices (fixed, so that the sum of the chunks does not depend on the
 /// number of threads)...
-const VERTEX_CHUNK: usize = 1024;
+const VERTEX_CHUNK: usize = 512;
 /// ... and of at most this many `f64` (16 MiB).
 const CHUNK_DOUBLES: usize = 1 << 21;
 
@@ -277,6 +289,84 @@ fn nondegenerate_faces(mesh: &TriMesh) -> Vec<bool> {
         .collect()
 }
 
+/// `O + Oᵀ` of every descriptor, packed upper triangle (`k(k+1)/2 × p`),
+/// or `None` when every edge is matched (then `O` is antisymmetric). An
+/// undirected edge `{u, v}` (`u < v`) used `m` more times as `u → v` than as
+/// `v → u` by the kept faces contributes
+/// `−sixth·m·(ψ(v) − ψ(u))·q_uv(a, b)` (`sixth = ±1/6`, the sign of the
+/// orientation) with
+/// `q_uv(a, b) = 2φ_a(u)φ_b(u) + φ_a(u)φ_b(v) + φ_a(v)φ_b(u) + 2φ_a(v)φ_b(v)`.
+#[allow(clippy::too_many_arguments)]
+fn unmatched_edge_part(
+    faces: &[[u32; 3]],
+    keep: &[bool],
+    rows: &[f64],
+    k: usize,
+    descr: &[f64],
+    n: usize,
+    p: usize,
+    sixth: f64,
+) -> Option<Vec<f64>> {
+    let mut directed: Vec<(u32, u32, i32)> = Vec::with_capacity(3 * faces.len());
+    for (f, tri) in faces.iter().enumerate() {
+        if keep[f] {
+            for c in 0..3 {
+                let (u, v) = (tri[c], tri[(c + 1) % 3]);
+                directed.push(if u < v { (u, v, 1) } else { (v, u, -1) });
+            }
+        }
+    }
+    directed.sort_unstable_by_key(|&(u, v, _)| (u, v));
+    let mut edges: Vec<(u32, u32, f64)> = Vec::new();
+    let mut i = 0;
+    while i < directed.len() {
+        let (u, v, _) = directed[i];
+        let mut m = 0;
+        while i < directed.len() && (directed[i].0, directed[i].1) == (u, v) {
+            m += directed[i].2;
+            i += 1;
+        }
+        if m != 0 && u != v {
+            edges.push((u, v, f64::from(m)));
+        }
+    }
+    if edges.is_empty() {
+        return None;
+    }
+    let tri = k * (k + 1) / 2;
+    let ne = edges.len();
+    // Q (tri × ne): q_uv packed; W (ne × p): −sixth·m·(ψ(v) − ψ(u)).
+    let mut q = vec![0.0; tri * ne];
+    let mut w = vec![0.0; ne * p];
+    for (e, &(u, v, m)) in edges.iter().enumerate() {
+        let (ru, rv) = (
+            &rows[u as usize * k..(u as usize + 1) * k],
+            &rows[v as usize * k..(v as usize + 1) * k],
+        );
+        let col = &mut q[e * tri..(e + 1) * tri];
+        let mut t = 0;
+        for b in 0..k {
+            for a in 0..=b {
+                col[t] = 2.0 * ru[a] * ru[b] + ru[a] * rv[b] + rv[a] * ru[b] + 2.0 * rv[a] * rv[b];
+                t += 1;
+            }
+        }
+        for c in 0..p {
+            w[e + ne * c] = -sixth * m * (descr[v as usize + n * c] - descr[u as usize + n * c]);
+        }
+    }
+    let mut out = vec![0.0; tri * p];
+    matmul(
+        MatMut::from_column_major_slice_mut(&mut out, tri, p),
+        Accum::Replace,
+        MatRef::from_column_major_slice(&q, tri, ne),
+        MatRef::from_column_major_slice(&w, ne, p),
+        1.0,
+        Par::Seq,
+    );
+    Some(out)
+}
+
 /// The orientation operators `Φᵀ M O_m Φ` (`k × k`) of the `p` columns of
 /// `descr` (`n × p` column-major) on `mesh`, with
 /// `O_m g = ⟨n × ∇ψ_m, ∇g⟩` averaged to the vertices (module doc). With
@@ -311,7 +401,9 @@ pub fn orientation_operators(
         }
     }
     let row = |i: u32| &rows[i as usize * k..(i as usize + 1) * k];
-    let data = assemble_by_vertex(n, k * k, descr, p, |w, col, scratch| {
+    // The upper triangle `a ≤ b` (packed column by column) ...
+    let tri = k * (k + 1) / 2;
+    let upper = assemble_by_vertex(n, tri, descr, p, |w, col, scratch| {
         col.fill(0.0);
         scratch.resize(2 * k, 0.0);
         let (s, d) = scratch.split_at_mut(k);
@@ -324,13 +416,34 @@ pub fn orientation_operators(
                 s[a] = r0[a] + r1[a] + r2[a];
                 d[a] = sixth * (rn[a] - rp[a]);
             }
-            for (cb, &db) in col.chunks_exact_mut(k).zip(d.iter()) {
-                for (x, &sa) in cb.iter_mut().zip(s.iter()) {
+            let mut t = 0;
+            for (b, &db) in d.iter().enumerate() {
+                for (x, &sa) in col[t..t + b + 1].iter_mut().zip(&s[..=b]) {
                     *x += sa * db;
                 }
+                t += b + 1;
             }
         }
     });
+    // ... and the symmetric part `O + Oᵀ`, which lives on the unmatched
+    // edges only (module doc, "Antisymmetry").
+    let sym = unmatched_edge_part(faces, &keep, &rows, k, descr, n, p, sixth);
+    let mut data = vec![0.0; k * k * p];
+    for m in 0..p {
+        let up = &upper[m * tri..(m + 1) * tri];
+        let sy = sym.as_ref().map(|x| &x[m * tri..(m + 1) * tri]);
+        let dst = &mut data[m * k * k..(m + 1) * k * k];
+        let mut t = 0;
+        for b in 0..k {
+            for a in 0..=b {
+                dst[a + k * b] = up[t];
+                if a != b {
+                    dst[b + k * a] = sy.map_or(0.0, |x| x[t]) - up[t];
+                }
+                t += 1;
+            }
+        }
+    }
     Ok(ReducedOperators { k, count: p, data })
 }
 
@@ -410,6 +523,52 @@ mod tests {
             assert_eq!(*x, -*y);
         }
         assert_eq!(n, mesh.n_vertices());
+    }
+
+    /// Number of undirected edges not used once in each direction.
+    fn unmatched_edges(mesh: &TriMesh) -> usize {
+        let keep = nondegenerate_faces(mesh);
+        let n = mesh.n_vertices();
+        let rows = vec![0.0; n];
+        let descr = vec![0.0; n];
+        unmatched_edge_part(mesh.faces(), &keep, &rows, 1, &descr, n, 1, 1.0)
+            .map_or(0, |_| 1)
+    }
+
+    #[test]
+    fn orientation_operator_is_exact_on_open_flipped_and_non_manifold_meshes() {
+        // An icosphere with a hole, one face flipped and a fin (a third face
+        // on one edge): every kind of unmatched edge.
+        let s = dynmesh_mesh::shapes::icosphere(2, 1.0);
+        let mut v = s.vertices().to_vec();
+        let mut f: Vec<[u32; 3]> = s.faces()[3..].to_vec();
+        f[10] = [f[10][0], f[10][2], f[10][1]];
+        let e = f[40];
+        let a = v[e[0] as usize];
+        let b = v[e[1] as usize];
+        v.push([(a[0] + b[0]) * 0.7, (a[1] + b[1]) * 0.7, (a[2] + b[2]) * 0.7]);
+        f.push([e[0], e[1], (v.len() - 1) as u32]);
+        let mesh = TriMesh::new(v, f).unwrap();
+        let camel = crate::fixtures::camel(0);
+        let closed = dynmesh_mesh::shapes::torus(1.0, 0.4, 16, 10);
+        assert_eq!(unmatched_edges(&closed), 0);
+        for (name, mesh) in [("modified icosphere", &mesh), ("camel frame 0", &camel)] {
+            let ep = eigenpairs(mesh, 10, &EigenOptions::default()).unwrap();
+            let field: Vec<f64> = mesh
+                .vertices()
+                .iter()
+                .map(|p| 3.0 * p[0] + p[1] * p[2] + (4.0 * p[2]).sin())
+                .collect();
+            let k = 8;
+            let ops = orientation_operators(mesh, &ep, k, &field, false).unwrap();
+            let reference = orientation_reference(mesh, &ep, k, &field);
+            let scale = reference.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            assert!(scale > 1e-3, "{name}");
+            for (x, y) in ops.op(0).iter().zip(&reference) {
+                assert!((x - y).abs() <= 1e-10 * scale, "{name}: {x} vs {y}");
+            }
+        }
+        assert_eq!(unmatched_edges(&mesh), 1);
     }
 
     #[test]

@@ -27,6 +27,18 @@
 //! (20 → 100: step 4, 20 iterations). [`required_eigenpairs`] reports
 //! `max(100, k1, k2)` for it so that the caller can extend `k_eigenvalues`.
 //!
+//! # Extrinsic refinement ([`refine_extrinsic`])
+//! For frames of one sequence (aligned in space), every nearest-neighbour
+//! search of the schedule above is made in a joint embedding: the spectral
+//! rows scaled by `√(A2/k)` (so that a row has norm ≈ 1) followed by the
+//! vertex coordinates scaled by `w/√A2`, mesh 1's coordinates first moved
+//! by the mass-weighted rigid fit (Kabsch: rotation + translation, no
+//! reflection) of the current point-to-point map onto mesh 2 (`realign`).
+//! The functional map is still the projection `Φ2ᵀ M2 Φ1[p2p]`; only the
+//! matches see the positions, which removes the residual sliding of a
+//! purely spectral map along the surface and any left/right flip left by
+//! the fit. `w = 0` is exactly [`refine`].
+//!
 //! # ICP
 //! At fixed size: `p2p_21` of `C` (exact), `C' = Φ2ᵀ M2 Φ1[p2p_21]`, and
 //! `C ← U·eye(k2, k1)·Vᵀ` for the SVD `C' = U S Vᵀ` (the nearest
@@ -540,8 +552,13 @@ pub fn refine(
 }
 
 /// Default weight of the aligned coordinates in the joint embedding of
-/// [`refine_extrinsic`] (module doc, "Extrinsic refinement").
-pub const EXTRINSIC_DEFAULT_WEIGHT: f64 = 2.0;
+/// [`refine_extrinsic`] (module doc, "Extrinsic refinement"). On the
+/// known-truth checks of `core/engine/benches/fmap_accuracy.rs` it cuts the
+/// error of a smoothly deformed copy of a camel frame from 0.0036 to 0.0016
+/// and of a remeshed copy from 0.014 to 0.008 (per √area) and leaves the
+/// consecutive camel frames as intrinsic as before; larger weights pull
+/// the map towards the 3-D nearest vertex.
+pub const EXTRINSIC_DEFAULT_WEIGHT: f64 = 1.0;
 
 /// The extrinsic term of [`refine_extrinsic`]: how much the aligned vertex
 /// coordinates weigh in the nearest-neighbour searches of the refinement.
@@ -892,7 +909,7 @@ mod tests {
     use super::*;
     use crate::fit::{FitWeights, MapSide, fit_functional_map};
     use crate::p2p::{fm_to_p2p, p2p_to_fm};
-    use crate::test_util::{camel, deformed, mean_error, permutation, permuted};
+    use crate::fixtures::{camel, deformed, mean_error, permutation, permuted};
     use crate::{DescriptorParams, DescriptorSpec, compute_descriptors};
     use dynmesh_spectral::{EigenOptions, eigenpairs};
 
@@ -1037,6 +1054,58 @@ mod tests {
         // ICP at fixed size does not make it worse.
         let r = icp(&c, &ep1, &ep2, ICP_MAX_ITERATIONS).unwrap();
         assert!(mean_error(&m1, &r.p2p_21, &perm) < e_fit * 1.05);
+        // The extrinsic term: weight 0 is plain ZoomOut; the default weight
+        // removes most of the remaining error, also after a rigid motion of
+        // mesh 2 (the re-alignment undoes it; the eigenpairs do not change).
+        let zo = Refine::ZoomOut { nit: 20, step: 2 };
+        let opts = RefineOptions::default();
+        let off = ExtrinsicTerm {
+            weight: 0.0,
+            ..Default::default()
+        };
+        let plain = refine_extrinsic(&c, &m1, &m2, &ep1, &ep2, &zo, &opts, &off).unwrap();
+        assert_eq!(plain.p2p_21, warm.p2p_21);
+        let ext =
+            refine_extrinsic(&c, &m1, &m2, &ep1, &ep2, &zo, &opts, &ExtrinsicTerm::default())
+                .unwrap();
+        let e_ext = mean_error(&m1, &ext.p2p_21, &perm);
+        assert!(e_ext < 0.7 * e_warm, "extrinsic {e_ext}, zoomout {e_warm}");
+        let (ca, sa) = (0.5f64.cos(), 0.5f64.sin());
+        let moved: Vec<[f64; 3]> = m2
+            .vertices()
+            .iter()
+            .map(|p| [ca * p[0] - sa * p[1] + 0.3, sa * p[0] + ca * p[1] - 0.1, p[2] + 0.2])
+            .collect();
+        let m2_moved = m2.with_vertices(moved).unwrap();
+        let ext_moved = refine_extrinsic(
+            &c,
+            &m1,
+            &m2_moved,
+            &ep1,
+            &ep2,
+            &zo,
+            &opts,
+            &ExtrinsicTerm::default(),
+        )
+        .unwrap();
+        let e_moved = mean_error(&m1, &ext_moved.p2p_21, &perm);
+        assert!(e_moved < e_warm, "moved: extrinsic {e_moved}, zoomout {e_warm}");
+        assert!(
+            refine_extrinsic(
+                &c,
+                &m1,
+                &m2,
+                &ep1,
+                &ep2,
+                &zo,
+                &opts,
+                &ExtrinsicTerm {
+                    weight: f64::NAN,
+                    realign: true
+                }
+            )
+            .is_err()
+        );
         // The ground-truth map is a fixed point of ZoomOut's projection, up to the basis truncation.
         let truth: Vec<u32> = perm.iter().map(|&i| i as u32).collect();
         let ct = p2p_to_fm(&truth, &ep1, 40, &ep2, 40).unwrap();

@@ -1,5 +1,7 @@
-//! Shared fixtures of the unit tests: camel frames, deformations,
-//! permutations, an exactly mirror-symmetric surface.
+//! Fixtures with known correspondences, shared by the unit tests and the
+//! accuracy bench (`core/engine/benches/fmap_accuracy.rs`; feature
+//! `fixtures`): camel frames, smooth deformations, permutations, an exactly
+//! mirror-symmetric surface. They panic on failure (test code).
 #![allow(clippy::unwrap_used, dead_code)]
 
 use dynmesh_mesh::TriMesh;
@@ -16,6 +18,7 @@ pub fn camel(frame: usize) -> TriMesh {
 /// A deterministic pseudo-random generator (LCG), values in `[0, 1)`.
 pub struct Lcg(pub u64);
 impl Lcg {
+    #[allow(clippy::should_implement_trait)]
     pub fn next(&mut self) -> f64 {
         self.0 = self
             .0
@@ -68,7 +71,12 @@ pub fn diagonal(mesh: &TriMesh) -> f64 {
 
 /// A smooth non-rigid deformation `x ↦ x + amp·L·sin(...)`, `L` the diagonal.
 pub fn deformed(mesh: &TriMesh, amp: f64) -> TriMesh {
-    let l = diagonal(mesh);
+    deformed_with_scale(mesh, amp, diagonal(mesh))
+}
+
+/// [`deformed`] with the length `l` given, so that another triangulation of
+/// the same surface gets the same displacement field.
+pub fn deformed_with_scale(mesh: &TriMesh, amp: f64, l: f64) -> TriMesh {
     let v: Vec<[f64; 3]> = mesh
         .vertices()
         .iter()
@@ -78,6 +86,23 @@ pub fn deformed(mesh: &TriMesh, amp: f64) -> TriMesh {
                 p[0] + amp * l * (3.0 * y + 1.0).sin(),
                 p[1] + amp * l * (2.0 * z - 0.5).sin(),
                 p[2] + amp * l * (2.5 * x + 0.3).sin(),
+            ]
+        })
+        .collect();
+    mesh.with_vertices(v).unwrap()
+}
+
+/// A non-rigid deformation that keeps the `x ↦ −x` mirror symmetry of
+/// [`mirror_symmetric_surface`].
+pub fn symmetric_deformation(mesh: &TriMesh) -> TriMesh {
+    let v: Vec<[f64; 3]> = mesh
+        .vertices()
+        .iter()
+        .map(|p| {
+            [
+                p[0] * (1.0 + 0.1 * p[1]),
+                p[1] + 0.08 * (1.5 * p[2]).sin(),
+                p[2] + 0.05 * p[0] * p[0],
             ]
         })
         .collect();
