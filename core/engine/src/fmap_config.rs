@@ -9,7 +9,9 @@
 use serde_norway::Value;
 
 use dynmesh_landmarks::{LandmarkParams, LandmarkSpec, MatchMode, Nested};
-use dynmesh_maps::{DescriptorSpec, Family, FitWeights, ICP_MAX_ITERATIONS, Refine};
+use dynmesh_maps::{
+    DescriptorSpec, EXTRINSIC_DEFAULT_WEIGHT, Family, FitWeights, ICP_MAX_ITERATIONS, Refine,
+};
 
 use crate::config::{ConfigError, Cx, describe};
 
@@ -79,6 +81,11 @@ pub struct FunctionalMapParams {
     pub k_smooth: usize,
     /// `xyz_weight` (default 0.3): share of the XYZ block added by `extrinsic`.
     pub xyz_weight: f64,
+    /// `extrinsic_weight` (default 1.0, a dynmesh key): with `extrinsic`, the
+    /// weight of the rigidly re-aligned vertex coordinates (relative to √area)
+    /// in the nearest-neighbour searches of the refinement
+    /// (`dynmesh_maps::refine_extrinsic`); 0 refines on the spectral rows alone.
+    pub extrinsic_weight: f64,
     /// `fit_params` (pyFM's defaults; the orientation term is on only with `symmetry_mode: orientation`).
     pub fit: FitWeights,
     /// `refine` (default `'auto'`).
@@ -112,6 +119,7 @@ impl Default for FunctionalMapParams {
             max_l: None,
             k_smooth: 30,
             xyz_weight: 0.3,
+            extrinsic_weight: EXTRINSIC_DEFAULT_WEIGHT,
             fit: FitWeights::default(),
             refine: Refine::Auto,
             dt: 1.0,
@@ -167,6 +175,7 @@ const FM_PARAMS_KEYS: &[&str] = &[
     "dt",
     "verbose",
     "xyz_weight",
+    "extrinsic_weight",
 ];
 const LANDMARK_KEYS: &[&str] = &[
     "n_landmarks",
@@ -334,6 +343,7 @@ impl Cx {
             "dt" => p.dt = self.positive_float(val, f)?,
             "verbose" => p.verbose = self.bool(val, f)?,
             "xyz_weight" => p.xyz_weight = self.unit_fraction(val, f)?,
+            "extrinsic_weight" => p.extrinsic_weight = self.non_negative(val, f)?,
             _ => {}
         }
         Ok(())
@@ -675,9 +685,11 @@ mod tests {
              \x20 landmark_params: {n_landmarks: 8, match: extrinsic, max_rel_dist: 0.2, max_distortion: 0.3, min_landmarks: 3,\
               search_rel_radius: 0.05, weight: 0.5, descriptor: HKS}\n\
              \x20 descr_params: {nu: 2.5, min_l: 0.01, max_l: 1.0, k_smooth: 20, xyz_weight: 0.2}\n\
-             \x20 fit_params: {w_descr: 1.0, w_lap: 0.01, w_dcomm: 0.5, w_orient: 2}\n  refine: (10, 5)\n  dt: 0.5\n  verbose: True\n",
+             \x20 fit_params: {w_descr: 1.0, w_lap: 0.01, w_dcomm: 0.5, w_orient: 2}\n  refine: (10, 5)\n  dt: 0.5\n  verbose: True\n\
+             \x20 extrinsic_weight: 2.5\n",
         )
         .unwrap();
+        assert_eq!(p.extrinsic_weight, 2.5);
         assert_eq!((p.k1, p.k2), (20, 30));
         assert!(p.symmetry.landmarks && p.symmetry.orientation && p.symmetry.extrinsic);
         assert_eq!((p.n_descr, p.subsample_step, p.k_smooth), (50, 4, 20));
@@ -708,6 +720,8 @@ mod tests {
             }
         );
         assert_eq!((q.k1, q.k2), (15, 15));
+        assert_eq!(q.extrinsic_weight, EXTRINSIC_DEFAULT_WEIGHT);
+        assert!(parse("extrinsic_weight: -1\n").is_err());
     }
 
     #[test]

@@ -30,8 +30,8 @@ use std::time::Instant;
 use dynmesh_landmarks::{DescriptorRows, LandmarkSpec, Pair, PrecomputedLandmarks};
 use dynmesh_maps::{
     DescriptorParams, DescriptorSpec, Descriptors, Family, FitProblem, FunctionalMap,
-    MapSide, RefineOptions, compute_descriptors, refine, required_eigenpairs,
-    spectral_filters,
+    ExtrinsicTerm, MapSide, RefineOptions, compute_descriptors, refine_extrinsic,
+    required_eigenpairs, spectral_filters,
 };
 use dynmesh_mesh::TriMesh;
 use dynmesh_report::{Column, ColumnKind, Row, Table};
@@ -593,13 +593,25 @@ impl<'a> FunctionalMapStage<'a> {
             .energy(&fitted.c)
             .map_err(|e| format!("pair {label}: fit: {e}"))?;
         let t1 = Instant::now();
-        let refined = refine(
+        // `extrinsic`: the searches of the refinement also compare the
+        // (rigidly re-aligned) vertex positions; weight 0 is plain `refine`.
+        let term = ExtrinsicTerm {
+            weight: if self.params.symmetry.extrinsic {
+                self.params.extrinsic_weight
+            } else {
+                0.0
+            },
+            realign: true,
+        };
+        let refined = refine_extrinsic(
             &fitted,
             &a.mesh,
+            &b.mesh,
             &a.eigenpairs,
             &b.eigenpairs,
             &self.refine_choice(),
             &RefineOptions::default(),
+            &term,
         )
         .map_err(|e| format!("pair {label}: refinement: {e}"))?;
         let refine_seconds = t1.elapsed().as_secs_f64();

@@ -1,0 +1,655 @@
+//! Accuracy of the Functional_Map stage against KNOWN correspondences.
+//!
+//! `CARGO_TARGET_DIR=/work/target-acc cargo bench -p dynmesh-engine --bench fmap_accuracy`
+//! (optional arguments: substrings; only the cases / configurations whose
+//! name contains one of them run, e.g. `-- deformed recommended`).
+//!
+//! The pair pipeline is the engine stage's (`src/fmap_stage.rs`), step by
+//! step, with the library crates: eigenpairs (`k_eigenvalues` 100), the
+//! frame descriptors (with the XYZ block at `xyz_weight` 0.3 when
+//! `extrinsic`), automatic landmarks (`LandmarkParams::default()`, hybrid
+//! matching on the first spectral block), the landmark-localised block
+//! (same scales on both frames, energy `weight` 1), the exact fit
+//! (`k = 20`, `fit_params` defaults, `w_orient` only with `orientation`),
+//! then the refinement (with `extrinsic`, `refine_extrinsic` at
+//! `extrinsic_weight`, as the engine does). `n_descr` 100, `subsample_step` 4 everywhere (the
+//! recommended configuration of the spec, `/tmp/fm.yaml`).
+//!
+//! Cases (mesh 1 = source = camel frame, mesh 2 = the other one; the map
+//! is `p2p_21`, one vertex of mesh 1 per vertex of mesh 2):
+//! - `deformed`: frame 0 and a smoothly non-rigidly deformed (amplitude 3 %
+//!   of the diagonal), vertex-shuffled copy; truth = the permutation;
+//! - `mirrored`: frame 0 and its mirror image `x → −x`, faces re-oriented,
+//!   shuffled. `truth=id` is the vertex identity (the intrinsic isometry,
+//!   orientation-REVERSING: every point goes to the other side in space);
+//!   `truth=spatial` is the vertex of frame 0 nearest in space to the
+//!   mirrored point. The camel's body is symmetric about `x = 0` but its
+//!   galloping legs are not, so `spatial` is NOT an isometry here: neither
+//!   truth is reachable by an orientation-preserving near-isometric map,
+//!   and the row shows how a configuration behaves in that situation;
+//! - `symmetric mirrored`: the same on an exactly mirror-symmetric surface
+//!   (a deformed icosphere, 2,562 vertices) deformed symmetrically: now
+//!   `spatial` is an orientation-preserving isometry and `id` an
+//!   orientation-reversing one, and intrinsic descriptors cannot tell them
+//!   apart; the symmetry terms must pick `spatial`;
+//! - `remeshed`: frame 0 and `data/camel0_remeshed.obj` (a different
+//!   triangulation of the same surface, `make_remesh.py`); truth = the
+//!   closest point on frame 0 (triangle + barycentric coordinates);
+//! - `remeshed+deformed`: the same, deformed by the field of `deformed`
+//!   (the truth does not move);
+//! - `camel t→t+1`: consecutive frames, truth unknown; the PROXY truth is
+//!   the 3-D nearest vertex of frame t (so the Euclidean baseline scores 0
+//!   by definition); it says how far a map is from "small motion".
+//!
+//! Metrics: `mean` = mean geodesic error / √area(mesh 1), `>0.1` = share of
+//! the vertices of mesh 2 whose error exceeds 0.1·√area. Geodesics are
+//! shortest paths on the edge graph of mesh 1 (Dijkstra, an overestimate
+//! of a few percent); for a truth inside a triangle, the distance is the
+//! minimum over its corners `c` of `d(pred, c) + |c − x|`.
+#![allow(clippy::unwrap_used, clippy::too_many_arguments)]
+
+use dynmesh_landmarks::{DescriptorRows, LandmarkParams, Pair};
+use dynmesh_maps::{
+    DescriptorParams, DescriptorSpec, EXTRINSIC_DEFAULT_WEIGHT, ExtrinsicTerm, Family,
+    FitProblem, FitWeights, MapSide, Orientation, Refine, RefineOptions, compute_descriptors,
+    nearest_neighbors, refine, refine_extrinsic, required_eigenpairs, spectral_filters,
+};
+use dynmesh_maps::fixtures::{
+    camel, deformed_with_scale, diagonal, mirror_symmetric_surface, permutation, permuted,
+    symmetric_deformation,
+};
+use dynmesh_mesh::TriMesh;
+use dynmesh_spectral::{EigenOptions, Eigenpairs, eigenpairs};
+use rayon::prelude::*;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::path::PathBuf;
+use std::time::Instant;
+
+const K: usize = 20;
+const K_EIGENVALUES: usize = 100;
+const N_DESCR: usize = 100;
+const SUBSAMPLE: usize = 4;
+const XYZ_WEIGHT: f64 = 0.3;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+// ---------------------------------------------------------------- fixtures
+
+/// Mirror image `x → −x`, faces re-oriented (outward normals stay outward).
+fn mirrored(mesh: &TriMesh) -> TriMesh {
+    let v: Vec<[f64; 3]> = mesh.vertices().iter().map(|p| [-p[0], p[1], p[2]]).collect();
+    let f: Vec<[u32; 3]> = mesh.faces().iter().map(|t| [t[0], t[2], t[1]]).collect();
+    TriMesh::new(v, f).unwrap()
+}
+
+fn xyz_columns(mesh: &TriMesh) -> Vec<f64> {
+    let n = mesh.n_vertices();
+    let mut out = vec![0.0; 3 * n];
+    for (i, p) in mesh.vertices().iter().enumerate() {
+        for t in 0..3 {
+            out[i + n * t] = p[t];
+        }
+    }
+    out
+}
+
+/// For every query point, the nearest vertex of `mesh` (exact).
+fn nearest_vertex(mesh: &TriMesh, queries: &[[f64; 3]]) -> Vec<u32> {
+    let nq = queries.len();
+    let mut q = vec![0.0; 3 * nq];
+    for (j, p) in queries.iter().enumerate() {
+        for t in 0..3 {
+            q[j + nq * t] = p[t];
+        }
+    }
+    nearest_neighbors(&xyz_columns(mesh), mesh.n_vertices(), &q, nq, 3).unwrap()
+}
+
+// ------------------------------------------------------------------ truth
+
+/// The true point of mesh 1 of a vertex of mesh 2.
+#[derive(Clone, Copy)]
+enum Truth {
+    Vertex(u32),
+    /// Triangle of mesh 1 and barycentric coordinates.
+    Point(u32, [f64; 3]),
+}
+
+fn read_truth(path: &std::path::Path) -> Vec<Truth> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| {
+            let p: Vec<&str> = l.split_whitespace().collect();
+            Truth::Point(
+                p[0].parse().unwrap(),
+                [
+                    p[1].parse().unwrap(),
+                    p[2].parse().unwrap(),
+                    p[3].parse().unwrap(),
+                ],
+            )
+        })
+        .collect()
+}
+
+/// Edge graph of a mesh (CSR with edge lengths).
+struct Graph {
+    ptr: Vec<usize>,
+    adj: Vec<(u32, f64)>,
+}
+
+impl Graph {
+    fn new(mesh: &TriMesh) -> Self {
+        let n = mesh.n_vertices();
+        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for f in mesh.faces() {
+            for c in 0..3 {
+                let (a, b) = (f[c], f[(c + 1) % 3]);
+                lists[a as usize].push(b);
+                lists[b as usize].push(a);
+            }
+        }
+        let v = mesh.vertices();
+        let mut ptr = vec![0];
+        let mut adj = Vec::new();
+        for (i, l) in lists.iter_mut().enumerate() {
+            l.sort_unstable();
+            l.dedup();
+            for &o in l.iter() {
+                adj.push((o, dist(v[i], v[o as usize])));
+            }
+            ptr.push(adj.len());
+        }
+        Self { ptr, adj }
+    }
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+#[derive(PartialEq)]
+struct Item(f64, u32);
+impl Eq for Item {}
+impl PartialOrd for Item {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Item {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+/// Shortest-path distance on the edge graph from `src` to the true point
+/// (early exit once every target vertex is settled).
+fn geodesic_error(mesh: &TriMesh, g: &Graph, src: u32, truth: Truth, d: &mut [f64]) -> f64 {
+    let v = mesh.vertices();
+    let targets: Vec<(u32, f64)> = match truth {
+        Truth::Vertex(t) => vec![(t, 0.0)],
+        Truth::Point(f, b) => {
+            let tri = mesh.faces()[f as usize];
+            let x = [0, 1, 2].map(|t| {
+                b[0] * v[tri[0] as usize][t] + b[1] * v[tri[1] as usize][t] + b[2] * v[tri[2] as usize][t]
+            });
+            tri.iter().map(|&c| (c, dist(v[c as usize], x))).collect()
+        }
+    };
+    if targets.iter().any(|&(t, _)| t == src) && targets.len() == 1 {
+        return 0.0;
+    }
+    let mut touched = vec![src];
+    d[src as usize] = 0.0;
+    let mut heap = BinaryHeap::new();
+    heap.push(Item(0.0, src));
+    let mut left = targets.len();
+    let mut best = f64::INFINITY;
+    while let Some(Item(du, u)) = heap.pop() {
+        if du > d[u as usize] {
+            continue;
+        }
+        if du >= best {
+            break;
+        }
+        for &(t, off) in &targets {
+            if t == u {
+                best = best.min(du + off);
+                left -= 1;
+            }
+        }
+        if left == 0 {
+            break;
+        }
+        for &(o, w) in &g.adj[g.ptr[u as usize]..g.ptr[u as usize + 1]] {
+            let nd = du + w;
+            if nd < d[o as usize] {
+                if d[o as usize].is_infinite() {
+                    touched.push(o);
+                }
+                d[o as usize] = nd;
+                heap.push(Item(nd, o));
+            }
+        }
+    }
+    for t in touched {
+        d[t as usize] = f64::INFINITY;
+    }
+    best
+}
+
+/// (mean error / √area, share above 0.1 √area), errors on mesh 1.
+fn score(mesh1: &TriMesh, g: &Graph, p2p: &[u32], truth: &[Truth]) -> (f64, f64) {
+    let sa = dynmesh_mesh::operators::area(mesh1).sqrt();
+    let n1 = mesh1.n_vertices();
+    let errs: Vec<f64> = p2p
+        .par_iter()
+        .zip(truth)
+        .map_init(
+            || vec![f64::INFINITY; n1],
+            |d, (&p, &t)| geodesic_error(mesh1, g, p, t, d) / sa,
+        )
+        .collect();
+    let n = errs.len() as f64;
+    (
+        errs.iter().sum::<f64>() / n,
+        errs.iter().filter(|&&e| e > 0.1).count() as f64 / n,
+    )
+}
+
+// --------------------------------------------------------------- pipeline
+
+struct Frame {
+    mesh: TriMesh,
+    ep: Eigenpairs,
+}
+
+fn frame(mesh: TriMesh) -> Frame {
+    let k = K_EIGENVALUES.max(required_eigenpairs(&Refine::Auto, K, K));
+    let ep = eigenpairs(&mesh, k, &EigenOptions::default()).unwrap();
+    Frame { mesh, ep }
+}
+
+#[derive(Clone)]
+struct Config {
+    name: &'static str,
+    /// `None`: the Euclidean nearest-vertex baseline.
+    descriptor: Option<&'static str>,
+    landmarks: bool,
+    orientation: bool,
+    extrinsic: bool,
+    refine: Refine,
+    opts: RefineOptions,
+    /// `Some`: `refine_extrinsic` with this term instead of `refine`.
+    extrinsic_refine: Option<ExtrinsicTerm>,
+}
+
+fn descriptor_params() -> DescriptorParams {
+    DescriptorParams {
+        n_descr: N_DESCR,
+        subsample_step: SUBSAMPLE,
+        ..DescriptorParams::default()
+    }
+}
+
+/// The stage's `effective_descriptor`.
+fn effective(spec: &DescriptorSpec, extrinsic: bool) -> DescriptorSpec {
+    let has_xyz = spec.terms().iter().any(|(f, _)| *f == Family::Xyz);
+    if !extrinsic || has_xyz {
+        return spec.clone();
+    }
+    let mut terms: Vec<(Family, Option<f64>)> = spec
+        .shares()
+        .unwrap()
+        .into_iter()
+        .map(|(f, s)| (f, Some(s * (1.0 - XYZ_WEIGHT))))
+        .collect();
+    terms.push((Family::Xyz, Some(XYZ_WEIGHT)));
+    DescriptorSpec::from_weights(terms).unwrap()
+}
+
+fn append_normalised(base: &[f64], mut extra: Vec<f64>, mass: &[f64], w: f64) -> Vec<f64> {
+    let n = mass.len();
+    let e: f64 = extra
+        .chunks(n)
+        .map(|c| c.iter().zip(mass).map(|(x, m)| m * x * x).sum::<f64>())
+        .sum();
+    let s = (w / e).sqrt();
+    extra.iter_mut().for_each(|x| *x *= s);
+    let mut out = base.to_vec();
+    out.extend_from_slice(&extra);
+    out
+}
+
+/// One pair, as the stage runs it; returns `p2p_21` and the landmark count.
+fn run_pair(a: &Frame, b: &Frame, cfg: &Config) -> (Vec<u32>, usize) {
+    let Some(descr) = cfg.descriptor else {
+        return (nearest_vertex(&a.mesh, b.mesh.vertices()), 0);
+    };
+    let spec0 = DescriptorSpec::parse(descr).unwrap();
+    let spec = effective(&spec0, cfg.extrinsic);
+    let dp = descriptor_params();
+    let da = compute_descriptors(&a.mesh, &a.ep, &spec, &dp).unwrap();
+    let db = compute_descriptors(&b.mesh, &b.ep, &spec, &dp).unwrap();
+    let mut pairs: Vec<Pair> = Vec::new();
+    if cfg.landmarks {
+        let block = da
+            .blocks
+            .iter()
+            .position(|blk| blk.family.is_spectral())
+            .unwrap_or(0);
+        let rows = DescriptorRows {
+            source: da.block(block),
+            target: db.block(block),
+            n_columns: da.blocks[block].len,
+        };
+        let lp = LandmarkParams::default();
+        pairs = dynmesh_landmarks::auto_landmarks(&a.mesh, &b.mesh, &lp, Some(&rows))
+            .unwrap()
+            .pairs;
+    }
+    let (d1, d2) = if pairs.is_empty() {
+        (da.data.clone(), db.data.clone())
+    } else {
+        let family = spec0
+            .terms()
+            .iter()
+            .map(|(f, _)| *f)
+            .find(|f| f.is_spectral())
+            .unwrap_or(Family::Wks);
+        let ns = (N_DESCR / SUBSAMPLE).max(1);
+        let f1 = spectral_filters(family, &a.ep.values, &a.ep.values, ns, &dp).unwrap();
+        let f2 = spectral_filters(family, &a.ep.values, &b.ep.values, ns, &dp).unwrap();
+        let (l1, l2) =
+            dynmesh_landmarks::localized_descriptor_pair(&a.ep, &f1, &b.ep, &f2, &pairs).unwrap();
+        (
+            append_normalised(&da.data, l1, &a.ep.mass, 1.0),
+            append_normalised(&db.data, l2, &b.ep.mass, 1.0),
+        )
+    };
+    let weights = FitWeights {
+        w_orient: if cfg.orientation { 1.0 } else { 0.0 },
+        orientation: Orientation::Preserving,
+        ..FitWeights::default()
+    };
+    let src = MapSide {
+        mesh: &a.mesh,
+        eigenpairs: &a.ep,
+        k: K,
+        descriptors: &d1,
+    };
+    let tgt = MapSide {
+        mesh: &b.mesh,
+        eigenpairs: &b.ep,
+        k: K,
+        descriptors: &d2,
+    };
+    let c = FitProblem::new(src, tgt, &weights).unwrap().solve().unwrap();
+    let r = refine_pair(&c, a, b, cfg);
+    (r, pairs.len())
+}
+
+fn refine_pair(c: &dynmesh_maps::FunctionalMap, a: &Frame, b: &Frame, cfg: &Config) -> Vec<u32> {
+    match &cfg.extrinsic_refine {
+        None => refine(c, &a.mesh, &a.ep, &b.ep, &cfg.refine, &cfg.opts),
+        Some(term) => refine_extrinsic(
+            c, &a.mesh, &b.mesh, &a.ep, &b.ep, &cfg.refine, &cfg.opts, term,
+        ),
+    }
+    .unwrap()
+    .p2p_21
+}
+
+fn configs() -> Vec<Config> {
+    let ext = |w: f64| {
+        Some(ExtrinsicTerm {
+            weight: w,
+            realign: true,
+        })
+    };
+    // The engine's recommended configuration (extrinsic refinement at the
+    // default weight, as `symmetry_mode: extrinsic` does).
+    let rec = Config {
+        name: "recommended",
+        descriptor: Some("0.6*WKS + 0.4*MKS"),
+        landmarks: true,
+        orientation: true,
+        extrinsic: true,
+        refine: Refine::Auto,
+        opts: RefineOptions::default(),
+        extrinsic_refine: ext(EXTRINSIC_DEFAULT_WEIGHT),
+    };
+    vec![
+        Config {
+            name: "euclidean-nn",
+            descriptor: None,
+            ..rec.clone()
+        },
+        Config {
+            name: "intrinsic (WKS+HKS)",
+            descriptor: Some("WKS+HKS"),
+            landmarks: false,
+            orientation: false,
+            extrinsic: false,
+            extrinsic_refine: None,
+            ..rec.clone()
+        },
+        Config {
+            name: "intrinsic + orientation",
+            descriptor: Some("0.6*WKS + 0.4*MKS"),
+            landmarks: false,
+            orientation: true,
+            extrinsic: false,
+            extrinsic_refine: None,
+            ..rec.clone()
+        },
+        rec.clone(),
+        Config {
+            name: "recommended, extrinsic_weight 0",
+            extrinsic_refine: None,
+            ..rec.clone()
+        },
+        Config {
+            name: "recommended, extrinsic_weight 2",
+            extrinsic_refine: ext(2.0),
+            ..rec.clone()
+        },
+        Config {
+            name: "recommended, extrinsic_weight 4",
+            extrinsic_refine: ext(4.0),
+            ..rec.clone()
+        },
+        Config {
+            name: "recommended, no landmarks",
+            landmarks: false,
+            ..rec.clone()
+        },
+        Config {
+            name: "recommended, icp",
+            refine: Refine::Icp { max_iter: 50 },
+            ..rec.clone()
+        },
+        Config {
+            name: "recommended, refine none",
+            refine: Refine::None,
+            extrinsic_refine: None,
+            ..rec.clone()
+        },
+    ]
+}
+
+struct Case {
+    name: String,
+    a: usize,
+    b: usize,
+    truths: Vec<(&'static str, Vec<Truth>)>,
+}
+
+fn main() {
+    let filters: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let wanted = |s: &str| filters.is_empty() || filters.iter().any(|f| s.contains(f.as_str()));
+    let t0 = Instant::now();
+    let m0 = camel(0);
+    let n0 = m0.n_vertices();
+    let l0 = diagonal(&m0);
+    let mut meshes: Vec<TriMesh> = Vec::new();
+    let mut cases: Vec<Case> = Vec::new();
+    meshes.push(m0.clone()); // 0: frame 0
+
+    // (a) deformed + shuffled.
+    let perm = permutation(n0, 42);
+    meshes.push(permuted(&deformed_with_scale(&m0, 0.03, l0), &perm));
+    cases.push(Case {
+        name: "deformed".into(),
+        a: 0,
+        b: 1,
+        truths: vec![("perm", perm.iter().map(|&i| Truth::Vertex(i as u32)).collect())],
+    });
+    // (b) mirrored + shuffled.
+    let perm_b = permutation(n0, 7);
+    let mir = mirrored(&m0);
+    let sigma = nearest_vertex(&m0, mir.vertices());
+    meshes.push(permuted(&mir, &perm_b));
+    cases.push(Case {
+        name: "mirrored".into(),
+        a: 0,
+        b: 2,
+        truths: vec![
+            ("id", perm_b.iter().map(|&i| Truth::Vertex(i as u32)).collect()),
+            (
+                "spatial",
+                perm_b.iter().map(|&i| Truth::Vertex(sigma[i])).collect(),
+            ),
+        ],
+    });
+    // (b') an exactly symmetric surface vs its deformed, shuffled mirror image.
+    let (sym, sym_sigma) = mirror_symmetric_surface(4);
+    let ns = sym.n_vertices();
+    let perm_s = permutation(ns, 11);
+    let sym_index = meshes.len();
+    meshes.push(sym.clone());
+    meshes.push(permuted(&mirrored(&symmetric_deformation(&sym)), &perm_s));
+    cases.push(Case {
+        name: "symmetric mirrored".into(),
+        a: sym_index,
+        b: sym_index + 1,
+        truths: vec![
+            ("id", perm_s.iter().map(|&i| Truth::Vertex(i as u32)).collect()),
+            (
+                "spatial",
+                perm_s.iter().map(|&i| Truth::Vertex(sym_sigma[i] as u32)).collect(),
+            ),
+        ],
+    });
+    // (c) remeshed (and remeshed + deformed).
+    let data = root().join("core/engine/benches/data");
+    let rm = dynmesh_meshio::read_mesh(&data.join("camel0_remeshed.obj")).unwrap();
+    let truth_c = read_truth(&data.join("camel0_remeshed_truth.txt"));
+    assert_eq!(truth_c.len(), rm.n_vertices());
+    assert!(
+        truth_c
+            .iter()
+            .all(|t| matches!(t, Truth::Point(f, _) if (*f as usize) < m0.faces().len()))
+    );
+    meshes.push(rm.clone());
+    cases.push(Case {
+        name: "remeshed".into(),
+        a: 0,
+        b: meshes.len() - 1,
+        truths: vec![("closest point", truth_c.clone())],
+    });
+    meshes.push(deformed_with_scale(&rm, 0.03, l0));
+    cases.push(Case {
+        name: "remeshed+deformed".into(),
+        a: 0,
+        b: meshes.len() - 1,
+        truths: vec![("closest point", truth_c)],
+    });
+    // (d) consecutive camel frames, proxy truth.
+    let base = meshes.len();
+    for f in 1..10 {
+        meshes.push(camel(f));
+    }
+    for t in 0..9 {
+        let ia = if t == 0 { 0 } else { base + t - 1 };
+        let ib = base + t;
+        let nn = nearest_vertex(&meshes[ia], meshes[ib].vertices());
+        cases.push(Case {
+            name: format!("camel {t}->{}", t + 1),
+            a: ia,
+            b: ib,
+            truths: vec![("proxy: 3-D NN", nn.iter().map(|&i| Truth::Vertex(i)).collect())],
+        });
+    }
+    let cases: Vec<Case> = cases.into_iter().collect();
+    let cfgs: Vec<Config> = configs().into_iter().filter(|c| wanted(c.name)).collect();
+    let any_case = cases.iter().any(|c| wanted(&c.name));
+    let run_cases: Vec<&Case> = cases
+        .iter()
+        .filter(|c| !any_case || wanted(&c.name))
+        .collect();
+    let mut needed = vec![false; meshes.len()];
+    for c in &run_cases {
+        needed[c.a] = true;
+        needed[c.b] = true;
+    }
+    let frames: Vec<Option<Frame>> = meshes
+        .into_iter()
+        .zip(&needed)
+        .map(|(m, &n)| n.then(|| frame(m)))
+        .collect();
+    eprintln!("eigenpairs: {:.1} s", t0.elapsed().as_secs_f64());
+    let graphs: Vec<Option<Graph>> = frames
+        .iter()
+        .map(|f| f.as_ref().map(|f| Graph::new(&f.mesh)))
+        .collect();
+
+    println!("| case | truth | configuration | landmarks | mean err/√A | share > 0.1√A | seconds |");
+    println!("|---|---|---|---:|---:|---:|---:|");
+    let mut camel_sum: Vec<(f64, f64, usize)> = vec![(0.0, 0.0, 0); cfgs.len()];
+    for case in &run_cases {
+        let (a, b) = (
+            frames[case.a].as_ref().unwrap(),
+            frames[case.b].as_ref().unwrap(),
+        );
+        for (ci, cfg) in cfgs.iter().enumerate() {
+            let t = Instant::now();
+            let (p2p, nl) = run_pair(a, b, cfg);
+            let secs = t.elapsed().as_secs_f64();
+            for (tn, truth) in &case.truths {
+                let (m, s) = score(&a.mesh, graphs[case.a].as_ref().unwrap(), &p2p, truth);
+                if case.name.starts_with("camel") {
+                    camel_sum[ci].0 += m;
+                    camel_sum[ci].1 += s;
+                    camel_sum[ci].2 += 1;
+                }
+                println!(
+                    "| {} | {tn} | {} | {nl} | {m:.4} | {:.1}% | {secs:.2} |",
+                    case.name,
+                    cfg.name,
+                    100.0 * s
+                );
+            }
+        }
+    }
+    if camel_sum.iter().any(|c| c.2 > 0) {
+        println!("\nMean over the camel pairs (proxy truth: 3-D nearest vertex):\n");
+        println!("| configuration | mean err/√A | share > 0.1√A |");
+        println!("|---|---:|---:|");
+        for (cfg, (m, s, n)) in cfgs.iter().zip(&camel_sum) {
+            if *n > 0 {
+                let n = *n as f64;
+                println!("| {} | {:.4} | {:.1}% |", cfg.name, m / n, 100.0 * s / n);
+            }
+        }
+    }
+    eprintln!("total: {:.1} s", t0.elapsed().as_secs_f64());
+}
