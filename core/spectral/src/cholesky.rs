@@ -333,75 +333,52 @@ impl Cholesky {
             Some(p) => p.arrays().0.iter().map(|&i| i as usize).collect(),
             None => (0..n).collect(),
         };
-        let ctx = SolveCtx {
+        let mut x = vec![[0.0f64; W]; n];
+        faer::traits::pulp::Arch::new().dispatch(BlockSolve {
+            b,
+            m,
             n,
             scale,
             cp,
             ri,
             lv,
             fwd: &fwd,
-        };
-        let arch = faer::traits::pulp::Arch::new();
-        // Two groups of columns on two threads (rayon), each solved
-        // interleaved; the arithmetic per column does not depend on the
-        // grouping, so the bits are those of a sequential solve.
-        if m < 2 * HALF {
-            arch.dispatch(BlockSolve::<W> { ctx: &ctx, b, m });
-        } else if m <= 2 * W {
-            let split = (m / 2).div_ceil(HALF) * HALF;
-            let (lo, hi) = b.split_at_mut(split * n);
-            rayon::join(
-                || arch.dispatch(BlockSolve::<HALF> { ctx: &ctx, b: lo, m: split }),
-                || arch.dispatch(BlockSolve::<HALF> { ctx: &ctx, b: hi, m: m - split }),
-            );
-        } else {
-            let split = (m / 2).div_ceil(W) * W;
-            let (lo, hi) = b.split_at_mut(split * n);
-            rayon::join(
-                || arch.dispatch(BlockSolve::<W> { ctx: &ctx, b: lo, m: split }),
-                || arch.dispatch(BlockSolve::<W> { ctx: &ctx, b: hi, m: m - split }),
-            );
-        }
+            x: &mut x,
+        });
     }
 }
 
-/// Width of the half groups of [`Cholesky::solve_scaled_block`].
-const HALF: usize = 4;
-
-/// The factor and permutation shared by the interleaved solves.
-struct SolveCtx<'a> {
+/// The interleaved substitutions of [`Cholesky::solve_scaled_block`], run
+/// under the best SIMD instruction set of the machine (runtime dispatch).
+struct BlockSolve<'a> {
+    b: &'a mut [f64],
+    m: usize,
     n: usize,
     scale: &'a [f64],
     cp: &'a [u32],
     ri: &'a [u32],
     lv: &'a [f64],
     fwd: &'a [usize],
+    x: &'a mut [[f64; 8]],
 }
 
-/// The interleaved substitutions of [`Cholesky::solve_scaled_block`] for
-/// groups of `W` columns, run under the best SIMD instruction set of the
-/// machine (runtime dispatch).
-struct BlockSolve<'a, const W: usize> {
-    ctx: &'a SolveCtx<'a>,
-    b: &'a mut [f64],
-    m: usize,
-}
-
-impl<const W: usize> faer::traits::pulp::WithSimd for BlockSolve<'_, W> {
+impl faer::traits::pulp::WithSimd for BlockSolve<'_> {
     type Output = ();
 
     #[inline(always)]
     fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) {
-        let BlockSolve { ctx, b, m } = self;
-        let SolveCtx {
+        const W: usize = 8;
+        let BlockSolve {
+            b,
+            m,
             n,
             scale,
             cp,
             ri,
             lv,
             fwd,
-        } = *ctx;
-        let mut x = vec![[0.0f64; W]; n];
+            x,
+        } = self;
         for g0 in (0..m).step_by(W) {
             let gw = (m - g0).min(W);
             for (i, xi) in x.iter_mut().enumerate() {

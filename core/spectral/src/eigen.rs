@@ -78,16 +78,6 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 use crate::SpectralError;
 use crate::cholesky::{Cholesky, Ldlt, Pattern, mass_plus_stiffness};
 
-
-#[doc(hidden)]
-pub static PROF: std::sync::Mutex<Vec<(&'static str, f64, usize)>> = std::sync::Mutex::new(Vec::new());
-#[doc(hidden)]
-pub fn prof_add(name: &'static str, t: std::time::Instant) {
-    let d = t.elapsed().as_secs_f64();
-    let mut g = PROF.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(e) = g.iter_mut().find(|e| e.0 == name) { e.1 += d; e.2 += 1; } else { g.push((name, d, 1)); }
-}
-
 /// The lowest `k` eigenpairs of `−W φ = λ M φ`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Eigenpairs {
@@ -228,18 +218,6 @@ pub fn eigenpairs_of(
     k: usize,
     opts: &EigenOptions,
 ) -> Result<Eigenpairs, SpectralError> {
-    // Run on a rayon worker thread, so that the fine-grained `join`s of
-    // the two-thread kernels are cheap (a call from outside the pool would
-    // pay a cross-thread hand-off for each of them).
-    rayon::scope(|_| eigenpairs_in_pool(w, mass, k, opts))
-}
-
-fn eigenpairs_in_pool(
-    w: &CsrMatrix,
-    mass: &[f64],
-    k: usize,
-    opts: &EigenOptions,
-) -> Result<Eigenpairs, SpectralError> {
     validate(w, mass)?;
     let n = w.n_rows();
     if k == 0 || k >= n {
@@ -261,24 +239,16 @@ fn eigenpairs_in_pool(
         }
         None => 0.05 * 4.0 * std::f64::consts::PI / area,
     };
-let __t = std::time::Instant::now();
     let a = mass_plus_stiffness(w, mass, sigma, -1.0);
     let pattern = Pattern::new(&a)?;
-prof_add("symbolic", __t);
-let __t = std::time::Instant::now();
     let chol = Cholesky::from_pattern(pattern.clone(), &a)?;
-prof_add("llt", __t);
     let ctx = Context::new(w, mass);
 
     let mut block = opts.block_size.max(1);
     let mut last_err = None;
     for _attempt in 0..3 {
-let __t = std::time::Instant::now();
         let (vecs, n_found) = solve_once(&ctx, &chol, k, block, opts)?;
-prof_add("solve_once", __t);
-let __t = std::time::Instant::now();
         let mut out = finish(&ctx, vecs, n_found);
-prof_add("finish", __t);
         if opts.check_count {
             // First relative gap > 1e-3 at or above λ_{k−1}.
             let l = &out.values;
@@ -293,10 +263,8 @@ prof_add("finish", __t);
                 l[n_found - 1] + 1e-3 * scale
             };
             let expected = l.iter().filter(|&&v| v < sigma_c).count();
-let __t = std::time::Instant::now();
             let ac = mass_plus_stiffness(w, mass, -sigma_c, -1.0);
             let counted = Ldlt::from_pattern(pattern.clone(), &ac)?.inertia().0;
-prof_add("count", __t);
             if counted != expected {
                 last_err = Some(SpectralError::CountMismatch {
                     counted,
@@ -501,18 +469,14 @@ fn orthonormalise(
         let before: Vec<f64> = u.chunks(n).map(norm).collect();
         let mut second = false;
         if full || m <= 2 * b {
-let __t = std::time::Instant::now();
             project_out(q, m, u, b, n, h);
-prof_add("orth_full1", __t);
             // "Twice is enough" (Kahan–Parlett): a second pass only when the
             // first one cancelled much of some column.
             second = u.chunks(n).zip(&before).any(|(c, &nb)| norm(c) < 0.7 * nb);
         }
         if second {
             let mut h2 = vec![0.0; m * b];
-let __t = std::time::Instant::now();
             project_out(q, m, u, b, n, &mut h2);
-prof_add("orth_full2", __t);
             for (x, y) in h.iter_mut().zip(&h2) {
                 *x += y;
             }
@@ -626,13 +590,9 @@ fn solve_once(
         let j0 = m - b;
         // U = T Q_j = M^{1/2} A^{-1} M^{1/2} Q_j
         u.copy_from_slice(&q[j0 * n..m * n]);
-let __t = std::time::Instant::now();
         chol.solve_scaled_block(&mut u, b, &ctx.sqrt_m);
-prof_add("solves", __t);
         h.resize(m * b, 0.0);
-let __t = std::time::Instant::now();
         let r = orthonormalise(&q, m, &mut u, b, n, &mut h, &mut rng, steps % 2 == 1);
-prof_add("orth", __t);
         // A_j = symmetric part of the projection on Q_j.
         let mut aj = vec![0.0; b * b];
         for c in 0..b {
@@ -710,9 +670,7 @@ fn rayleigh_ritz(
             }
         }
     }
-let __t = std::time::Instant::now();
     let (theta, svec) = sym_eig(&t, m)?;
-prof_add("rr_evd", __t);
     let blast = &b_blocks[s - 1];
     // Largest θ first = lowest λ.
     let mut n_conv = 0usize;
@@ -752,9 +710,7 @@ prof_add("rr_evd", __t);
         ssel[c * m..(c + 1) * m].copy_from_slice(&svec[idx * m..(idx + 1) * m]);
     }
     let mut phi = vec![0.0; n * n_conv];
-let __t = std::time::Instant::now();
     gemm_nn(&mut phi, &q[..n * m], &ssel, n, m, n_conv);
-prof_add("ritz_vec", __t);
     for col in phi.chunks_mut(n) {
         for (x, s) in col.iter_mut().zip(&ctx.inv_sqrt_m) {
             *x *= s;
@@ -799,11 +755,9 @@ fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
     let n = ctx.mass.len();
     // WΦ once; it is rotated / flipped along with Φ below (W(ΦG) = (WΦ)G).
     let mut wphi = vec![0.0; n * cnt];
-let __t = std::time::Instant::now();
     for (x, y) in phi.chunks(n).zip(wphi.chunks_mut(n)) {
         spmv(ctx.w, x, y);
     }
-prof_add("fin_spmv", __t);
     let rq = |v: &[f64], wv: &[f64]| -> f64 {
         let den: f64 = v.iter().zip(ctx.mass).map(|(x, m)| x * x * m).sum();
         -dot(v, wv) / den
@@ -826,7 +780,6 @@ prof_add("fin_spmv", __t);
     wphi = wsorted;
     let mut values: Vec<f64> = order.iter().map(|&o| values[o]).collect();
 
-    let __t = std::time::Instant::now();
     // Clusters and canonical bases.
     let top = values.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let mut start = 0;
@@ -857,7 +810,6 @@ prof_add("fin_spmv", __t);
         start = end;
     }
 
-    prof_add("fin_clusters", __t);
     let residuals: Vec<f64> = (0..cnt)
         .map(|c| {
             let v = &phi[c * n..(c + 1) * n];

@@ -28,8 +28,6 @@ mod cholesky;
 mod eigen;
 
 pub use cholesky::{Cholesky, mass_plus_stiffness};
-#[doc(hidden)]
-pub use eigen::{PROF, prof_add};
 pub use eigen::{EigenOptions, Eigenpairs, count_below, eigenpairs, eigenpairs_of};
 
 /// Everything that can go wrong in this crate.
