@@ -50,6 +50,8 @@ use faer::{Accum, MatMut, MatRef, Par};
 const VERTEX_CHUNK: usize = 512;
 /// ... and of at most this many `f64` (16 MiB).
 const CHUNK_DOUBLES: usize = 1 << 21;
+/// Chunks computed in parallel before their partial sums are added.
+const REDUCE_GROUP: usize = 4;
 
 /// A list of `count` square `k × k` operators, each column-major,
 /// stored one after the other: operator `m` is `data[m·k²..(m+1)·k²]`.
@@ -167,33 +169,38 @@ where
     use rayon::prelude::*;
     let nb = (CHUNK_DOUBLES / kk.max(1)).clamp(1, VERTEX_CHUNK);
     let chunks: Vec<(usize, usize)> = (0..n).step_by(nb).map(|s| (s, (s + nb).min(n))).collect();
-    let partials: Vec<Vec<f64>> = chunks
-        .par_iter()
-        .map(|&(s, e)| {
-            let m = e - s;
-            let mut g = vec![0.0; kk * m];
-            let mut scratch = Vec::new();
-            for (w, col) in (s..e).zip(g.chunks_exact_mut(kk)) {
-                fill(w, col, &mut scratch);
-            }
-            // The rows s..e of F (a column-major n × p slice with stride n).
-            let fb = MatRef::from_column_major_slice_with_stride(&f[s..], m, p, n);
-            let mut out = vec![0.0; kk * p];
-            matmul(
-                MatMut::from_column_major_slice_mut(&mut out, kk, p),
-                Accum::Replace,
-                MatRef::from_column_major_slice(&g, kk, m),
-                fb,
-                1.0,
-                Par::Seq,
-            );
-            out
-        })
-        .collect();
+    // Chunks are reduced a few at a time, in chunk order (the same sums
+    // whatever the grouping), so that at most `REDUCE_GROUP` partial
+    // results are alive.
     let mut out = vec![0.0; kk * p];
-    for part in partials {
-        for (o, x) in out.iter_mut().zip(part) {
-            *o += x;
+    for group in chunks.chunks(REDUCE_GROUP) {
+        let partials: Vec<Vec<f64>> = group
+            .par_iter()
+            .map(|&(s, e)| {
+                let m = e - s;
+                let mut g = vec![0.0; kk * m];
+                let mut scratch = Vec::new();
+                for (w, col) in (s..e).zip(g.chunks_exact_mut(kk)) {
+                    fill(w, col, &mut scratch);
+                }
+                // The rows s..e of F (a column-major n × p slice with stride n).
+                let fb = MatRef::from_column_major_slice_with_stride(&f[s..], m, p, n);
+                let mut part = vec![0.0; kk * p];
+                matmul(
+                    MatMut::from_column_major_slice_mut(&mut part, kk, p),
+                    Accum::Replace,
+                    MatRef::from_column_major_slice(&g, kk, m),
+                    fb,
+                    1.0,
+                    Par::Seq,
+                );
+                part
+            })
+            .collect();
+        for part in partials {
+            for (o, x) in out.iter_mut().zip(part) {
+                *o += x;
+            }
         }
     }
     out
