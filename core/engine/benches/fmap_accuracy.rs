@@ -8,12 +8,13 @@
 //! step, with the library crates: eigenpairs (`k_eigenvalues` 100), the
 //! frame descriptors (with the XYZ block at `xyz_weight` 0.3 when
 //! `extrinsic`), automatic landmarks (`LandmarkParams::default()`, hybrid
-//! matching on the first spectral block), the landmark-localised block
+//! matching on the whole frame descriptor), the landmark-localised block
 //! (same scales on both frames, energy `weight` 1), the exact fit
 //! (`k = 20`, `fit_params` defaults, `w_orient` only with `orientation`),
 //! then the refinement (with `extrinsic`, `refine_extrinsic` at
-//! `extrinsic_weight`, as the engine does). `n_descr` 100, `subsample_step` 4 everywhere (the
-//! recommended configuration of the spec, `/tmp/fm.yaml`).
+//! `extrinsic_weight`, as the engine does). `n_descr` 100,
+//! `subsample_step` 4 everywhere (the recommended configuration of the
+//! spec).
 //!
 //! Cases (mesh 1 = source = camel frame, mesh 2 = the other one; the map
 //! is `p2p_21`, one vertex of mesh 1 per vertex of mesh 2):
@@ -262,6 +263,30 @@ fn score(mesh1: &TriMesh, g: &Graph, p2p: &[u32], truth: &[Truth]) -> (f64, f64)
     )
 }
 
+/// Truth-free check of a left/right flip about the plane `x = 0` (the
+/// camel's plane of symmetry): the share of the vertices of mesh 2 well off
+/// the plane (`|x| > ¼ max|x|`) matched to a vertex well off it on the
+/// other side.
+fn side_flips(mesh1: &TriMesh, mesh2: &TriMesh, p2p: &[u32]) -> f64 {
+    let xmax = |m: &TriMesh| m.vertices().iter().fold(0.0f64, |a, p| a.max(p[0].abs()));
+    let (t1, t2) = (0.25 * xmax(mesh1), 0.25 * xmax(mesh2));
+    let v1 = mesh1.vertices();
+    let off: Vec<(usize, &[f64; 3])> = mesh2
+        .vertices()
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p[0].abs() > t2)
+        .collect();
+    let flipped = off
+        .iter()
+        .filter(|(j, p)| {
+            let x = v1[p2p[*j] as usize][0];
+            x.abs() > t1 && x * p[0] < 0.0
+        })
+        .count();
+    flipped as f64 / off.len().max(1) as f64
+}
+
 // --------------------------------------------------------------- pipeline
 
 struct Frame {
@@ -338,15 +363,11 @@ fn run_pair(a: &Frame, b: &Frame, cfg: &Config) -> (Vec<u32>, usize) {
     let db = compute_descriptors(&b.mesh, &b.ep, &spec, &dp).unwrap();
     let mut pairs: Vec<Pair> = Vec::new();
     if cfg.landmarks {
-        let block = da
-            .blocks
-            .iter()
-            .position(|blk| blk.family.is_spectral())
-            .unwrap_or(0);
+        // As the stage: the hybrid match compares the whole frame descriptor.
         let rows = DescriptorRows {
-            source: da.block(block),
-            target: db.block(block),
-            n_columns: da.blocks[block].len,
+            source: &da.data,
+            target: &db.data,
+            n_columns: da.data.len() / a.mesh.n_vertices(),
         };
         let lp = LandmarkParams::default();
         pairs = dynmesh_landmarks::auto_landmarks(&a.mesh, &b.mesh, &lp, Some(&rows))
@@ -612,8 +633,10 @@ fn main() {
         .map(|f| f.as_ref().map(|f| Graph::new(&f.mesh)))
         .collect();
 
-    println!("| case | truth | configuration | landmarks | mean err/√A | share > 0.1√A | seconds |");
-    println!("|---|---|---|---:|---:|---:|---:|");
+    println!(
+        "| case | truth | configuration | landmarks | mean err/√A | share > 0.1√A | side flips | seconds |"
+    );
+    println!("|---|---|---|---:|---:|---:|---:|---:|");
     let mut camel_sum: Vec<(f64, f64, usize)> = vec![(0.0, 0.0, 0); cfgs.len()];
     for case in &run_cases {
         let (a, b) = (
@@ -626,16 +649,18 @@ fn main() {
             let secs = t.elapsed().as_secs_f64();
             for (tn, truth) in &case.truths {
                 let (m, s) = score(&a.mesh, graphs[case.a].as_ref().unwrap(), &p2p, truth);
+                let flips = side_flips(&a.mesh, &b.mesh, &p2p);
                 if case.name.starts_with("camel") {
                     camel_sum[ci].0 += m;
                     camel_sum[ci].1 += s;
                     camel_sum[ci].2 += 1;
                 }
                 println!(
-                    "| {} | {tn} | {} | {nl} | {m:.4} | {:.1}% | {secs:.2} |",
+                    "| {} | {tn} | {} | {nl} | {m:.4} | {:.1}% | {:.1}% | {secs:.2} |",
                     case.name,
                     cfg.name,
-                    100.0 * s
+                    100.0 * s,
+                    100.0 * flips
                 );
             }
         }

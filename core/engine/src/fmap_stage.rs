@@ -683,17 +683,13 @@ impl<'a> FunctionalMapStage<'a> {
                 .unwrap_or_default(),
             Landmarks::Auto => {
                 let lp = &self.params.landmark_params;
-                // Hybrid matching compares the first spectral family's signatures.
-                let block = a
-                    .descriptors
-                    .blocks
-                    .iter()
-                    .position(|blk| blk.family.is_spectral())
-                    .unwrap_or(0);
+                // Hybrid matching compares the whole frame descriptor: with
+                // `extrinsic` its XYZ block tells a landmark from its mirror
+                // twin, whose intrinsic signatures are the same.
                 let rows = DescriptorRows {
-                    source: a.descriptors.block(block),
-                    target: b.descriptors.block(block),
-                    n_columns: a.descriptors.blocks[block].len,
+                    source: &a.descriptors.data,
+                    target: &b.descriptors.data,
+                    n_columns: a.descriptors.data.len() / a.mesh.n_vertices().max(1),
                 };
                 let auto = dynmesh_landmarks::auto_landmarks(&a.mesh, &b.mesh, lp, Some(&rows))
                     .map_err(|e| e.to_string())?;
