@@ -20,6 +20,9 @@
 //! is `p2p_21`, one vertex of mesh 1 per vertex of mesh 2):
 //! - `deformed`: frame 0 and a smoothly non-rigidly deformed (amplitude 3 %
 //!   of the diagonal), vertex-shuffled copy; truth = the permutation;
+//! - `articulated`: frame 0 with its four legs swung by ±0.8 rad about
+//!   their hips (a gallop-like, nearly isometric large motion that the
+//!   3-D nearest vertex gets wrong), shuffled; truth = the permutation;
 //! - `mirrored`: frame 0 and its mirror image `x → −x`, faces re-oriented,
 //!   shuffled. `truth=id` is the vertex identity (the intrinsic isometry,
 //!   orientation-REVERSING: every point goes to the other side in space);
@@ -78,6 +81,83 @@ fn root() -> PathBuf {
 }
 
 // ---------------------------------------------------------------- fixtures
+
+/// A gallop-like articulated motion of a camel frame (`y` up): the legs
+/// (the connected pieces of the surface below 40 % of the height, the
+/// four largest) swing about the axis `x` through a hip at 55 % of the
+/// height, by `+angle` and `−angle` alternately (sorted along `z`), and the
+/// band between 40 % and 55 % follows the nearest leg with a smooth blend;
+/// the surface bends nearly isometrically except at the hips.
+fn articulated(mesh: &TriMesh, angle: f64) -> TriMesh {
+    let v = mesh.vertices();
+    let n = v.len();
+    let (lo, hi) = v.iter().fold(
+        (f64::INFINITY, f64::NEG_INFINITY),
+        |(a, b), p| (a.min(p[1]), b.max(p[1])),
+    );
+    let h = hi - lo;
+    let (y_hip, y_leg) = (lo + 0.55 * h, lo + 0.40 * h);
+    // Connected pieces of the vertices below y_leg (union-find on edges).
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let low = |i: u32| v[i as usize][1] < y_leg;
+    for f in mesh.faces() {
+        for c in 0..3 {
+            let (a, b) = (f[c], f[(c + 1) % 3]);
+            if low(a) && low(b) {
+                let (ra, rb) = (find(&mut parent, a as usize), find(&mut parent, b as usize));
+                parent[ra.max(rb)] = ra.min(rb);
+            }
+        }
+    }
+    let mut pieces: std::collections::BTreeMap<usize, (usize, f64, f64)> = Default::default();
+    for i in 0..n {
+        if v[i][1] < y_leg {
+            let r = find(&mut parent, i);
+            let e = pieces.entry(r).or_insert((0, 0.0, 0.0));
+            e.0 += 1;
+            e.1 += v[i][0];
+            e.2 += v[i][2];
+        }
+    }
+    let mut legs: Vec<(usize, [f64; 2])> = pieces
+        .iter()
+        .map(|(&r, &(c, x, z))| (r, [x / c as f64, z / c as f64]))
+        .collect();
+    legs.sort_by_key(|(r, _)| std::cmp::Reverse(pieces[r].0));
+    legs.truncate(4);
+    legs.sort_by(|a, b| a.1[1].total_cmp(&b.1[1]));
+    let leg_of = |p: &[f64; 3]| -> usize {
+        let d = |c: &[f64; 2]| (p[0] - c[0]).powi(2) + (p[2] - c[1]).powi(2);
+        (0..legs.len())
+            .min_by(|&a, &b| d(&legs[a].1).total_cmp(&d(&legs[b].1)))
+            .unwrap_or(0)
+    };
+    let out: Vec<[f64; 3]> = v
+        .iter()
+        .map(|p| {
+            let t = ((y_hip - p[1]) / (y_hip - y_leg)).clamp(0.0, 1.0);
+            let w = t * t * (3.0 - 2.0 * t);
+            if w == 0.0 || legs.is_empty() {
+                return *p;
+            }
+            let l = leg_of(p);
+            let sign = if l % 2 == 0 { 1.0 } else { -1.0 };
+            let th = sign * angle * w;
+            let (c, s) = (th.cos(), th.sin());
+            let hip_z = legs[l].1[1];
+            let (dy, dz) = (p[1] - y_hip, p[2] - hip_z);
+            [p[0], y_hip + c * dy - s * dz, hip_z + s * dy + c * dz]
+        })
+        .collect();
+    mesh.with_vertices(out).unwrap()
+}
 
 /// Mirror image `x → −x`, faces re-oriented (outward normals stay outward).
 fn mirrored(mesh: &TriMesh) -> TriMesh {
@@ -533,6 +613,16 @@ fn main() {
         a: 0,
         b: 1,
         truths: vec![("perm", perm.iter().map(|&i| Truth::Vertex(i as u32)).collect())],
+    });
+    // (a') articulated (legs swung like a gallop) + shuffled.
+    let perm_a = permutation(n0, 5);
+    let art_index = meshes.len();
+    meshes.push(permuted(&articulated(&m0, 0.8), &perm_a));
+    cases.push(Case {
+        name: "articulated".into(),
+        a: 0,
+        b: art_index,
+        truths: vec![("perm", perm_a.iter().map(|&i| Truth::Vertex(i as u32)).collect())],
     });
     // (b) mirrored + shuffled.
     let perm_b = permutation(n0, 7);
