@@ -754,10 +754,7 @@ fn dense_solve(ctx: &Context<'_>, want: usize) -> Result<(Vec<f64>, usize), Spec
 fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
     let n = ctx.mass.len();
     // WΦ once; it is rotated / flipped along with Φ below (W(ΦG) = (WΦ)G).
-    let mut wphi = vec![0.0; n * cnt];
-    for (x, y) in phi.chunks(n).zip(wphi.chunks_mut(n)) {
-        spmv(ctx.w, x, y);
-    }
+    let mut wphi = spmm(ctx.w, &phi, n, cnt);
     let rq = |v: &[f64], wv: &[f64]| -> f64 {
         let den: f64 = v.iter().zip(ctx.mass).map(|(x, m)| x * x * m).sum();
         -dot(v, wv) / den
@@ -770,14 +767,17 @@ fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
     // Sort ascending (stable, ties by original position).
     let mut order: Vec<usize> = (0..cnt).collect();
     order.sort_by(|&i, &j| values[i].total_cmp(&values[j]).then(i.cmp(&j)));
-    let mut sorted = vec![0.0; n * cnt];
-    let mut wsorted = vec![0.0; n * cnt];
-    for (c, &o) in order.iter().enumerate() {
-        sorted[c * n..(c + 1) * n].copy_from_slice(&phi[o * n..(o + 1) * n]);
-        wsorted[c * n..(c + 1) * n].copy_from_slice(&wphi[o * n..(o + 1) * n]);
+    // (The Ritz values come sorted almost always: then nothing moves.)
+    if order.iter().enumerate().any(|(c, &o)| c != o) {
+        let mut sorted = vec![0.0; n * cnt];
+        let mut wsorted = vec![0.0; n * cnt];
+        for (c, &o) in order.iter().enumerate() {
+            sorted[c * n..(c + 1) * n].copy_from_slice(&phi[o * n..(o + 1) * n]);
+            wsorted[c * n..(c + 1) * n].copy_from_slice(&wphi[o * n..(o + 1) * n]);
+        }
+        phi = sorted;
+        wphi = wsorted;
     }
-    phi = sorted;
-    wphi = wsorted;
     let mut values: Vec<f64> = order.iter().map(|&o| values[o]).collect();
 
     // Clusters and canonical bases.
@@ -819,7 +819,8 @@ fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
             let mut vm = 0.0;
             for i in 0..n {
                 let r = wv[i] + lam * ctx.mass[i] * v[i];
-                r2 += r * r / ctx.mass[i];
+                let s = r * ctx.inv_sqrt_m[i];
+                r2 += s * s;
                 vm += v[i] * v[i] * ctx.mass[i];
             }
             r2.sqrt() / ((ctx.k_norm + lam.abs()) * vm.sqrt())
@@ -836,19 +837,36 @@ fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
 }
 
 /// `y = W x` (`n` entries each).
-fn spmv(w: &CsrMatrix, x: &[f64], y: &mut [f64]) {
+/// `W X` for the `c` columns of `x` (`n × c` column-major), one pass over
+/// `W` (rows of `X` gathered row-major). Each entry is the same sum, in the
+/// same order, as a row-by-row product of its column.
+fn spmm(w: &CsrMatrix, x: &[f64], n: usize, c: usize) -> Vec<f64> {
+    let mut xt = vec![0.0; n * c];
+    for j in 0..c {
+        for i in 0..n {
+            xt[i * c + j] = x[i + n * j];
+        }
+    }
     let rp = w.row_ptr();
     let ci = w.col_idx();
     let va = w.values();
-    for (i, yi) in y.iter_mut().enumerate() {
-        let r = rp[i]..rp[i + 1];
-        *yi = ci[r.clone()]
-            .iter()
-            .zip(&va[r])
-            .map(|(&j, &v)| v * x[j as usize])
-            .sum();
+    let mut y = vec![0.0; n * c];
+    let mut acc = vec![0.0; c];
+    for i in 0..n {
+        acc.fill(0.0);
+        for (&j, &v) in ci[rp[i]..rp[i + 1]].iter().zip(&va[rp[i]..rp[i + 1]]) {
+            let xr = &xt[j as usize * c..(j as usize + 1) * c];
+            for (a, &xv) in acc.iter_mut().zip(xr) {
+                *a += v * xv;
+            }
+        }
+        for (j, &a) in acc.iter().enumerate() {
+            y[i + n * j] = a;
+        }
     }
+    y
 }
+
 
 impl Eigenpairs {
     fn truncate(&mut self, k: usize) {
