@@ -18,6 +18,8 @@
 //! applied (the engine normalises the block's energy).
 
 use dynmesh_spectral::Eigenpairs;
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
 
 use crate::LandmarkError;
 use crate::spec::Pair;
@@ -76,23 +78,27 @@ pub fn localized_descriptors(
         });
     }
     let ns = filters.len();
-    let mut out = vec![0.0; n * centres.len() * ns];
-    let phi = |k: usize| &eig.vectors[k * n..(k + 1) * n];
+    let cols = centres.len() * ns;
+    // One product `Φ[:, :kk] · G` with `G[k, l·ns + s] = g_s(λ_k) φ_k(c_l)`.
+    let mut g = vec![0.0; kk * cols];
     for (l, &c) in centres.iter().enumerate() {
-        let block = &mut out[l * ns * n..(l + 1) * ns * n];
-        for k in 0..kk {
-            let col = phi(k);
-            let at = col[c as usize];
-            for (s, f) in filters.iter().enumerate() {
-                let w = f[k] * at;
-                if w == 0.0 {
-                    continue;
-                }
-                for (o, &x) in block[s * n..(s + 1) * n].iter_mut().zip(col) {
-                    *o += w * x;
-                }
+        for (s, f) in filters.iter().enumerate() {
+            let col = &mut g[(l * ns + s) * kk..(l * ns + s + 1) * kk];
+            for (k, x) in col.iter_mut().enumerate() {
+                *x = f[k] * eig.vectors[c as usize + k * n];
             }
         }
+    }
+    let mut out = vec![0.0; n * cols];
+    if cols > 0 && kk > 0 {
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut out, n, cols),
+            Accum::Replace,
+            MatRef::from_column_major_slice(&eig.vectors[..n * kk], n, kk),
+            MatRef::from_column_major_slice(&g, kk, cols),
+            1.0,
+            Par::Seq,
+        );
     }
     Ok(out)
 }
