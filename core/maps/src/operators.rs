@@ -532,14 +532,13 @@ mod tests {
         assert_eq!(n, mesh.n_vertices());
     }
 
-    /// Number of undirected edges not used once in each direction.
-    fn unmatched_edges(mesh: &TriMesh) -> usize {
+    /// Whether some edge is not used exactly once in each direction.
+    fn has_unmatched_edges(mesh: &TriMesh) -> bool {
         let keep = nondegenerate_faces(mesh);
         let n = mesh.n_vertices();
         let rows = vec![0.0; n];
         let descr = vec![0.0; n];
-        unmatched_edge_part(mesh.faces(), &keep, &rows, 1, &descr, n, 1, 1.0)
-            .map_or(0, |_| 1)
+        unmatched_edge_part(mesh.faces(), &keep, &rows, 1, &descr, n, 1, 1.0).is_some()
     }
 
     #[test]
@@ -558,7 +557,7 @@ mod tests {
         let mesh = TriMesh::new(v, f).unwrap();
         let camel = crate::fixtures::camel(0);
         let closed = dynmesh_mesh::shapes::torus(1.0, 0.4, 16, 10);
-        assert_eq!(unmatched_edges(&closed), 0);
+        assert!(!has_unmatched_edges(&closed));
         for (name, mesh) in [("modified icosphere", &mesh), ("camel frame 0", &camel)] {
             let ep = eigenpairs(mesh, 10, &EigenOptions::default()).unwrap();
             let field: Vec<f64> = mesh
@@ -575,7 +574,7 @@ mod tests {
                 assert!((x - y).abs() <= 1e-10 * scale, "{name}: {x} vs {y}");
             }
         }
-        assert_eq!(unmatched_edges(&mesh), 1);
+        assert!(has_unmatched_edges(&mesh));
     }
 
     #[test]
