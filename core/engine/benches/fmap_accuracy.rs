@@ -47,12 +47,13 @@
 //!
 //! Metrics: `mean` = mean geodesic error / √area(mesh 1), `>0.1` = share of
 //! the vertices of mesh 2 whose error exceeds 0.1·√area. Geodesics are
-//! shortest paths on the edge graph of mesh 1 (Dijkstra, an overestimate
+//! shortest paths on the edge graph of mesh 1 (`dynmesh_landmarks::EdgeGraph`
+//! with its early stop, an overestimate
 //! of a few percent); for a truth inside a triangle, the distance is the
 //! minimum over its corners `c` of `d(pred, c) + |c − x|`.
 #![allow(clippy::unwrap_used, clippy::too_many_arguments)]
 
-use dynmesh_landmarks::{DescriptorRows, LandmarkParams, Pair};
+use dynmesh_landmarks::{DescriptorRows, EdgeGraph, LandmarkParams, Pair, append_with_energy};
 use dynmesh_maps::{
     DescriptorParams, DescriptorSpec, EXTRINSIC_DEFAULT_WEIGHT, ExtrinsicTerm, Family,
     FitProblem, FitWeights, MapSide, Orientation, Refine, RefineOptions, compute_descriptors,
@@ -65,8 +66,6 @@ use dynmesh_maps::fixtures::{
 use dynmesh_mesh::TriMesh;
 use dynmesh_spectral::{EigenOptions, Eigenpairs, eigenpairs};
 use rayon::prelude::*;
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -117,13 +116,13 @@ fn articulated(mesh: &TriMesh, angle: f64) -> TriMesh {
         }
     }
     let mut pieces: std::collections::BTreeMap<usize, (usize, f64, f64)> = Default::default();
-    for i in 0..n {
-        if v[i][1] < y_leg {
+    for (i, p) in v.iter().enumerate() {
+        if p[1] < y_leg {
             let r = find(&mut parent, i);
             let e = pieces.entry(r).or_insert((0, 0.0, 0.0));
             e.0 += 1;
-            e.1 += v[i][0];
-            e.2 += v[i][2];
+            e.1 += p[0];
+            e.2 += p[2];
         }
     }
     let mut legs: Vec<(usize, [f64; 2])> = pieces
@@ -218,59 +217,13 @@ fn read_truth(path: &std::path::Path) -> Vec<Truth> {
         .collect()
 }
 
-/// Edge graph of a mesh (CSR with edge lengths).
-struct Graph {
-    ptr: Vec<usize>,
-    adj: Vec<(u32, f64)>,
-}
-
-impl Graph {
-    fn new(mesh: &TriMesh) -> Self {
-        let n = mesh.n_vertices();
-        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for f in mesh.faces() {
-            for c in 0..3 {
-                let (a, b) = (f[c], f[(c + 1) % 3]);
-                lists[a as usize].push(b);
-                lists[b as usize].push(a);
-            }
-        }
-        let v = mesh.vertices();
-        let mut ptr = vec![0];
-        let mut adj = Vec::new();
-        for (i, l) in lists.iter_mut().enumerate() {
-            l.sort_unstable();
-            l.dedup();
-            for &o in l.iter() {
-                adj.push((o, dist(v[i], v[o as usize])));
-            }
-            ptr.push(adj.len());
-        }
-        Self { ptr, adj }
-    }
-}
-
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
-#[derive(PartialEq)]
-struct Item(f64, u32);
-impl Eq for Item {}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Item {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-    }
-}
-
 /// Shortest-path distance on the edge graph from `src` to the true point
-/// (early exit once every target vertex is settled).
-fn geodesic_error(mesh: &TriMesh, g: &Graph, src: u32, truth: Truth, d: &mut [f64]) -> f64 {
+/// (the search stops once the truth's corners are settled).
+fn geodesic_error(mesh: &TriMesh, g: &EdgeGraph, src: u32, truth: Truth) -> f64 {
     let v = mesh.vertices();
     let targets: Vec<(u32, f64)> = match truth {
         Truth::Vertex(t) => vec![(t, 0.0)],
@@ -282,59 +235,24 @@ fn geodesic_error(mesh: &TriMesh, g: &Graph, src: u32, truth: Truth, d: &mut [f6
             tri.iter().map(|&c| (c, dist(v[c as usize], x))).collect()
         }
     };
-    if targets.iter().any(|&(t, _)| t == src) && targets.len() == 1 {
+    if targets.len() == 1 && targets[0].0 == src {
         return 0.0;
     }
-    let mut touched = vec![src];
-    d[src as usize] = 0.0;
-    let mut heap = BinaryHeap::new();
-    heap.push(Item(0.0, src));
-    let mut left = targets.len();
-    let mut best = f64::INFINITY;
-    while let Some(Item(du, u)) = heap.pop() {
-        if du > d[u as usize] {
-            continue;
-        }
-        if du >= best {
-            break;
-        }
-        for &(t, off) in &targets {
-            if t == u {
-                best = best.min(du + off);
-                left -= 1;
-            }
-        }
-        if left == 0 {
-            break;
-        }
-        for &(o, w) in &g.adj[g.ptr[u as usize]..g.ptr[u as usize + 1]] {
-            let nd = du + w;
-            if nd < d[o as usize] {
-                if d[o as usize].is_infinite() {
-                    touched.push(o);
-                }
-                d[o as usize] = nd;
-                heap.push(Item(nd, o));
-            }
-        }
-    }
-    for t in touched {
-        d[t as usize] = f64::INFINITY;
-    }
-    best
+    let corners: Vec<u32> = targets.iter().map(|t| t.0).collect();
+    let d = g.dijkstra(src, Some(&corners));
+    targets
+        .iter()
+        .map(|&(t, off)| d[t as usize] + off)
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// (mean error / √area, share above 0.1 √area), errors on mesh 1.
-fn score(mesh1: &TriMesh, g: &Graph, p2p: &[u32], truth: &[Truth]) -> (f64, f64) {
+fn score(mesh1: &TriMesh, g: &EdgeGraph, p2p: &[u32], truth: &[Truth]) -> (f64, f64) {
     let sa = dynmesh_mesh::operators::area(mesh1).sqrt();
-    let n1 = mesh1.n_vertices();
     let errs: Vec<f64> = p2p
         .par_iter()
         .zip(truth)
-        .map_init(
-            || vec![f64::INFINITY; n1],
-            |d, (&p, &t)| geodesic_error(mesh1, g, p, t, d) / sa,
-        )
+        .map(|(&p, &t)| geodesic_error(mesh1, g, p, t) / sa)
         .collect();
     let n = errs.len() as f64;
     (
@@ -402,42 +320,17 @@ fn descriptor_params() -> DescriptorParams {
     }
 }
 
-/// The stage's `effective_descriptor`.
-fn effective(spec: &DescriptorSpec, extrinsic: bool) -> DescriptorSpec {
-    let has_xyz = spec.terms().iter().any(|(f, _)| *f == Family::Xyz);
-    if !extrinsic || has_xyz {
-        return spec.clone();
-    }
-    let mut terms: Vec<(Family, Option<f64>)> = spec
-        .shares()
-        .unwrap()
-        .into_iter()
-        .map(|(f, s)| (f, Some(s * (1.0 - XYZ_WEIGHT))))
-        .collect();
-    terms.push((Family::Xyz, Some(XYZ_WEIGHT)));
-    DescriptorSpec::from_weights(terms).unwrap()
-}
-
-fn append_normalised(base: &[f64], mut extra: Vec<f64>, mass: &[f64], w: f64) -> Vec<f64> {
-    let n = mass.len();
-    let e: f64 = extra
-        .chunks(n)
-        .map(|c| c.iter().zip(mass).map(|(x, m)| m * x * x).sum::<f64>())
-        .sum();
-    let s = (w / e).sqrt();
-    extra.iter_mut().for_each(|x| *x *= s);
-    let mut out = base.to_vec();
-    out.extend_from_slice(&extra);
-    out
-}
-
 /// One pair, as the stage runs it; returns `p2p_21` and the landmark count.
 fn run_pair(a: &Frame, b: &Frame, cfg: &Config) -> (Vec<u32>, usize) {
     let Some(descr) = cfg.descriptor else {
         return (nearest_vertex(&a.mesh, b.mesh.vertices()), 0);
     };
     let spec0 = DescriptorSpec::parse(descr).unwrap();
-    let spec = effective(&spec0, cfg.extrinsic);
+    let spec = if cfg.extrinsic {
+        spec0.with_xyz_share(XYZ_WEIGHT).unwrap()
+    } else {
+        spec0.clone()
+    };
     let dp = descriptor_params();
     let da = compute_descriptors(&a.mesh, &a.ep, &spec, &dp).unwrap();
     let db = compute_descriptors(&b.mesh, &b.ep, &spec, &dp).unwrap();
@@ -447,7 +340,7 @@ fn run_pair(a: &Frame, b: &Frame, cfg: &Config) -> (Vec<u32>, usize) {
         let rows = DescriptorRows {
             source: &da.data,
             target: &db.data,
-            n_columns: da.data.len() / a.mesh.n_vertices(),
+            n_columns: da.n_columns,
         };
         let lp = LandmarkParams::default();
         pairs = dynmesh_landmarks::auto_landmarks(&a.mesh, &b.mesh, &lp, Some(&rows))
@@ -469,8 +362,8 @@ fn run_pair(a: &Frame, b: &Frame, cfg: &Config) -> (Vec<u32>, usize) {
         let (l1, l2) =
             dynmesh_landmarks::localized_descriptor_pair(&a.ep, &f1, &b.ep, &f2, &pairs).unwrap();
         (
-            append_normalised(&da.data, l1, &a.ep.mass, 1.0),
-            append_normalised(&db.data, l2, &b.ep.mass, 1.0),
+            append_with_energy(&da.data, l1, &a.ep.mass, 1.0).unwrap(),
+            append_with_energy(&db.data, l2, &b.ep.mass, 1.0).unwrap(),
         )
     };
     let weights = FitWeights {
@@ -718,9 +611,9 @@ fn main() {
         .map(|(m, &n)| n.then(|| frame(m)))
         .collect();
     eprintln!("eigenpairs: {:.1} s", t0.elapsed().as_secs_f64());
-    let graphs: Vec<Option<Graph>> = frames
+    let graphs: Vec<Option<EdgeGraph>> = frames
         .iter()
-        .map(|f| f.as_ref().map(|f| Graph::new(&f.mesh)))
+        .map(|f| f.as_ref().map(|f| EdgeGraph::new(&f.mesh)))
         .collect();
 
     println!(

@@ -504,20 +504,11 @@ impl<'a> FunctionalMapStage<'a> {
     /// descriptor already has an XYZ family.
     fn effective_descriptor(&self) -> Result<DescriptorSpec, String> {
         let p = self.params;
-        let has_xyz = p.descriptor.terms().iter().any(|(f, _)| *f == Family::Xyz);
-        if !p.symmetry.extrinsic || has_xyz || p.xyz_weight <= 0.0 {
+        if !p.symmetry.extrinsic {
             return Ok(p.descriptor.clone());
         }
-        let shares = p
-            .descriptor
-            .shares()
-            .map_err(|e| format!("Functional_Map.descriptor: {e}"))?;
-        let mut terms: Vec<(Family, Option<f64>)> = shares
-            .into_iter()
-            .map(|(f, s)| (f, Some(s * (1.0 - p.xyz_weight))))
-            .collect();
-        terms.push((Family::Xyz, Some(p.xyz_weight)));
-        DescriptorSpec::from_weights(terms)
+        p.descriptor
+            .with_xyz_share(p.xyz_weight)
             .map_err(|e| format!("Functional_Map.descriptor with XYZ: {e}"))
     }
 
@@ -689,7 +680,7 @@ impl<'a> FunctionalMapStage<'a> {
                 let rows = DescriptorRows {
                     source: &a.descriptors.data,
                     target: &b.descriptors.data,
-                    n_columns: a.descriptors.data.len() / a.mesh.n_vertices().max(1),
+                    n_columns: a.descriptors.n_columns,
                 };
                 let auto = dynmesh_landmarks::auto_landmarks(&a.mesh, &b.mesh, lp, Some(&rows))
                     .map_err(|e| e.to_string())?;
@@ -749,8 +740,11 @@ impl<'a> FunctionalMapStage<'a> {
         )
         .map_err(|e| e.to_string())?;
         let w = self.params.landmark_params.weight;
-        let d1 = append_normalised(&a.descriptors.data, l1, &a.eigenpairs.mass, w)?;
-        let d2 = append_normalised(&b.descriptors.data, l2, &b.eigenpairs.mass, w)?;
+        let append = |base: &[f64], block, mass: &[f64]| {
+            dynmesh_landmarks::append_with_energy(base, block, mass, w).map_err(|e| e.to_string())
+        };
+        let d1 = append(&a.descriptors.data, l1, &a.eigenpairs.mass)?;
+        let d2 = append(&b.descriptors.data, l2, &b.eigenpairs.mass)?;
         Ok((d1, d2))
     }
 }
@@ -764,30 +758,6 @@ enum Landmarks {
 
 fn landmarks_name(p: usize) -> String {
     format!("landmarks_T{p:04}_T{:04}.npy", p + 1)
-}
-
-/// `base` (n × p column-major) followed by the columns of `extra` scaled so
-/// that their total `L²(M)` energy is `weight`.
-fn append_normalised(
-    base: &[f64],
-    mut extra: Vec<f64>,
-    mass: &[f64],
-    weight: f64,
-) -> Result<Vec<f64>, String> {
-    let n = mass.len();
-    let energy: f64 = extra
-        .chunks(n)
-        .map(|col| col.iter().zip(mass).map(|(x, m)| m * x * x).sum::<f64>())
-        .sum();
-    if !(energy.is_finite() && energy > 0.0) {
-        return Err("the landmark-localised descriptors have zero energy".into());
-    }
-    let s = (weight / energy).sqrt();
-    extra.iter_mut().for_each(|x| *x *= s);
-    let mut out = Vec::with_capacity(base.len() + extra.len());
-    out.extend_from_slice(base);
-    out.extend_from_slice(&extra);
-    Ok(out)
 }
 
 /// `C` in row-major order (`k2` rows of `k1`), as numpy writes a C-ordered array.

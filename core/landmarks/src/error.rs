@@ -60,4 +60,7 @@ pub enum LandmarkError {
     /// `landmark.npy` could not be read.
     #[error("{0}")]
     Read(String),
+    /// A landmark-localised block whose energy is zero or not finite.
+    #[error("the landmark-localised descriptors have zero or non-finite energy ({0})")]
+    ZeroEnergy(f64),
 }

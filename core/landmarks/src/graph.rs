@@ -8,15 +8,16 @@ use std::collections::BinaryHeap;
 
 use dynmesh_mesh::TriMesh;
 
-pub(crate) struct EdgeGraph {
+pub struct EdgeGraph {
     offsets: Vec<usize>,
     neighbors: Vec<u32>,
     lengths: Vec<f64>,
     /// Vertex is used by at least one face.
-    pub referenced: Vec<bool>,
+    pub(crate) referenced: Vec<bool>,
 }
 
 impl EdgeGraph {
+    /// The graph of `mesh`'s edges (each undirected edge once per endpoint).
     pub fn new(mesh: &TriMesh) -> Self {
         let n = mesh.n_vertices();
         let faces = mesh.faces();
@@ -74,6 +75,7 @@ impl EdgeGraph {
         }
     }
 
+    /// Number of vertices.
     pub fn n(&self) -> usize {
         self.referenced.len()
     }
@@ -81,7 +83,7 @@ impl EdgeGraph {
     /// Connected components of the referenced vertices: per vertex its
     /// component id (`u32::MAX` for unreferenced vertices) and the size of
     /// every component.
-    pub fn components(&self) -> (Vec<u32>, Vec<usize>) {
+    pub(crate) fn components(&self) -> (Vec<u32>, Vec<usize>) {
         let n = self.n();
         let mut comp = vec![u32::MAX; n];
         let mut sizes = Vec::new();

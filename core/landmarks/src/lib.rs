@@ -67,6 +67,7 @@ pub use auto::{
     match_landmarks,
 };
 pub use error::LandmarkError;
-pub use localized::{localized_descriptor_pair, localized_descriptors};
+pub use graph::EdgeGraph;
+pub use localized::{append_with_energy, localized_descriptor_pair, localized_descriptors};
 pub use precomputed::{PRECOMPUTED_FILE, PrecomputedLandmarks, precomputed_path};
 pub use spec::{LandmarkSpec, Nested, Pair};

@@ -129,3 +129,37 @@ pub fn localized_descriptor_pair(
         localized_descriptors(eig2, filters2, &tgt)?,
     ))
 }
+
+/// `base` (`n × p` column-major) followed by the columns of `block`
+/// scaled so that their total `L²(M)` energy `Σ_c Σ_i M_i block_ic²` is
+/// `weight` (the engine's landmark block next to point signatures of
+/// energy 1). Errors: `block` not a whole number of columns, or of zero or
+/// non-finite energy.
+pub fn append_with_energy(
+    base: &[f64],
+    mut block: Vec<f64>,
+    mass: &[f64],
+    weight: f64,
+) -> Result<Vec<f64>, LandmarkError> {
+    let n = mass.len();
+    if n == 0 || !block.len().is_multiple_of(n) {
+        return Err(LandmarkError::LengthMismatch {
+            what: "landmark-localised block (a multiple of the vertex count)",
+            expected: n * (block.len() / n.max(1)),
+            got: block.len(),
+        });
+    }
+    let energy: f64 = block
+        .chunks(n)
+        .map(|col| col.iter().zip(mass).map(|(x, m)| m * x * x).sum::<f64>())
+        .sum();
+    if !(energy.is_finite() && energy > 0.0) {
+        return Err(LandmarkError::ZeroEnergy(energy));
+    }
+    let s = (weight / energy).sqrt();
+    block.iter_mut().for_each(|x| *x *= s);
+    let mut out = Vec::with_capacity(base.len() + block.len());
+    out.extend_from_slice(base);
+    out.extend_from_slice(&block);
+    Ok(out)
+}

@@ -4,7 +4,9 @@
 mod common;
 
 use common::*;
-use dynmesh_landmarks::{LandmarkError, localized_descriptor_pair, localized_descriptors};
+use dynmesh_landmarks::{
+    LandmarkError, append_with_energy, localized_descriptor_pair, localized_descriptors,
+};
 use dynmesh_mesh::{TriMesh, shapes};
 use dynmesh_spectral::{EigenOptions, Eigenpairs, eigenpairs};
 
@@ -151,4 +153,28 @@ fn bad_inputs() {
             .is_empty()
     );
     assert!(localized_descriptor_pair(&eig, &f, &eig, &[], &[(0, 0)]).is_err());
+}
+
+#[test]
+fn appended_block_has_the_requested_energy() {
+    let mass = [1.0, 2.0, 0.5];
+    let base = [7.0, 8.0, 9.0];
+    let block = vec![1.0, 0.0, 2.0, 0.0, 3.0, 0.0];
+    let out = append_with_energy(&base, block, &mass, 0.25).unwrap();
+    assert_eq!(&out[..3], &base);
+    let energy: f64 = out[3..]
+        .chunks(3)
+        .map(|c| c.iter().zip(&mass).map(|(x, m)| m * x * x).sum::<f64>())
+        .sum();
+    assert!((energy - 0.25).abs() < 1e-15, "{energy}");
+    // The shape of each column is kept (a common positive scale).
+    assert!((out[5] / out[3] - 2.0).abs() < 1e-15);
+    assert!(matches!(
+        append_with_energy(&base, vec![0.0; 3], &mass, 1.0),
+        Err(LandmarkError::ZeroEnergy(_))
+    ));
+    assert!(matches!(
+        append_with_energy(&base, vec![1.0; 4], &mass, 1.0),
+        Err(LandmarkError::LengthMismatch { .. })
+    ));
 }

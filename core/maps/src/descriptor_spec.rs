@@ -330,6 +330,22 @@ impl DescriptorSpec {
         &self.terms
     }
 
+    /// The spec with an XYZ block of energy share `xyz_share` added and the
+    /// other families scaled to `1 − xyz_share` (`symmetry_mode:
+    /// extrinsic`); unchanged when it already has XYZ or `xyz_share ≤ 0`.
+    pub fn with_xyz_share(&self, xyz_share: f64) -> Result<Self, SpecError> {
+        if xyz_share <= 0.0 || self.terms.iter().any(|(f, _)| *f == Family::Xyz) {
+            return Ok(self.clone());
+        }
+        let mut terms: Vec<(Family, Option<f64>)> = self
+            .shares()?
+            .into_iter()
+            .map(|(f, s)| (f, Some(s * (1.0 - xyz_share))))
+            .collect();
+        terms.push((Family::Xyz, Some(xyz_share)));
+        Self::from_weights(terms)
+    }
+
     /// The energy share of every family (module doc rules), in the order
     /// given, zero shares dropped; the shares are `> 0` and sum to one.
     pub fn shares(&self) -> Result<Vec<(Family, f64)>, SpecError> {

@@ -245,3 +245,16 @@ fn every_error_names_token_and_position() {
     // messages name the token
     assert!(err("WKS + FOO").to_string().contains("'FOO' at position 6"));
 }
+
+#[test]
+fn xyz_share_of_the_extrinsic_mode() {
+    use Family::*;
+    let s = DescriptorSpec::parse("0.6*WKS + 0.4*MKS").unwrap();
+    close(
+        &s.with_xyz_share(0.3).unwrap().shares().unwrap(),
+        &[(Wks, 0.42), (Mks, 0.28), (Xyz, 0.3)],
+    );
+    let with = DescriptorSpec::parse("WKS+XYZ").unwrap();
+    assert_eq!(with.with_xyz_share(0.3).unwrap(), with);
+    assert_eq!(s.with_xyz_share(0.0).unwrap(), s);
+}
