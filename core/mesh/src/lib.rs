@@ -41,7 +41,7 @@ pub mod shapes;
 pub mod sparse;
 pub mod topology;
 mod trimesh;
-mod vec3;
+pub mod vec3;
 
 pub use hull::{ConvexHull, convex_hull, convex_hull_volume};
 pub use metrics::{ALL_COLUMNS, GlobalGeometry, Metric, global_geometry, selected_columns};

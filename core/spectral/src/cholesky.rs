@@ -348,6 +348,100 @@ impl Cholesky {
     }
 }
 
+impl Cholesky {
+    /// Solves `A X = B` in place for `W` right-hand sides stored interleaved
+    /// row by row (`x[i][c]` = row `i` of column `c`), so that every factor
+    /// entry updates `W` contiguous values. `scratch` is reused between
+    /// calls (resized to `n`). For the iterative solvers of the simulator,
+    /// which apply the same factor to three velocity components at once.
+    /// Deterministic; the arithmetic per column is that of
+    /// [`Cholesky::solve_many`] up to the summation order of the backward
+    /// substitution.
+    ///
+    /// # Panics
+    /// If `x.len() != n`.
+    pub fn solve_lanes<const W: usize>(&self, x: &mut [[f64; W]], scratch: &mut Vec<[f64; W]>) {
+        let n = self.pattern.n;
+        assert_eq!(x.len(), n, "solve_lanes: x must hold n rows");
+        let SymbolicCholeskyRaw::Simplicial(sym) = self.pattern.symbolic.raw() else {
+            // Not reached (the analysis forces simplicial): the generic path.
+            let mut b = vec![0.0; n * W];
+            for (i, xi) in x.iter().enumerate() {
+                for c in 0..W {
+                    b[i + c * n] = xi[c];
+                }
+            }
+            self.solve_many(&mut b, W);
+            for (i, xi) in x.iter_mut().enumerate() {
+                for c in 0..W {
+                    xi[c] = b[i + c * n];
+                }
+            }
+            return;
+        };
+        let cp = sym.col_ptr();
+        let ri = sym.row_idx();
+        let lv = &self.values;
+        let fwd = self.pattern.symbolic.perm().map(|p| p.arrays().0);
+        scratch.clear();
+        match fwd {
+            Some(f) => scratch.extend(f.iter().map(|&r| x[r as usize])),
+            None => scratch.extend_from_slice(x),
+        }
+        substitute_lanes(cp, ri, lv, &mut scratch[..]);
+        match fwd {
+            Some(f) => {
+                for (k, &r) in f.iter().enumerate() {
+                    x[r as usize] = scratch[k];
+                }
+            }
+            None => x.copy_from_slice(scratch),
+        }
+    }
+}
+
+/// Forward (`L y = x`) and backward (`Lᵀ z = y`) substitution in place on
+/// `W` interleaved columns, with the simplicial factor `L` given by its
+/// column pointers, row indices and values (diagonal first in each column).
+#[inline(always)]
+fn substitute_lanes<const W: usize>(cp: &[u32], ri: &[u32], lv: &[f64], y: &mut [[f64; W]]) {
+    let n = y.len();
+    for j in 0..n {
+        let p0 = cp[j] as usize;
+        let p1 = cp[j + 1] as usize;
+        let d = lv[p0];
+        let mut yj = y[j];
+        for v in &mut yj {
+            *v /= d;
+        }
+        y[j] = yj;
+        for p in p0 + 1..p1 {
+            let l = lv[p];
+            let yi = &mut y[ri[p] as usize];
+            for c in 0..W {
+                yi[c] -= l * yj[c];
+            }
+        }
+    }
+    for j in (0..n).rev() {
+        let p0 = cp[j] as usize;
+        let p1 = cp[j + 1] as usize;
+        let d = lv[p0];
+        let mut acc = [0.0f64; W];
+        for p in p0 + 1..p1 {
+            let l = lv[p];
+            let yi = &y[ri[p] as usize];
+            for c in 0..W {
+                acc[c] += l * yi[c];
+            }
+        }
+        let yj = &mut y[j];
+        for c in 0..W {
+            yj[c] = (yj[c] - acc[c]) / d;
+        }
+    }
+}
+
 /// The interleaved substitutions of [`Cholesky::solve_scaled_block`], run
 /// under the best SIMD instruction set of the machine (runtime dispatch).
 struct BlockSolve<'a> {
@@ -389,44 +483,7 @@ impl faer::traits::pulp::WithSimd for BlockSolve<'_> {
                     xi[c] = b[r + (g0 + c) * n] * s;
                 }
             }
-            // Forward: L y = x (diagonal first in each column).
-            for j in 0..n {
-                let p0 = cp[j] as usize;
-                let p1 = cp[j + 1] as usize;
-                let d = lv[p0];
-                let mut xj = x[j];
-                for v in &mut xj {
-                    *v /= d;
-                }
-                x[j] = xj;
-                for p in p0 + 1..p1 {
-                    let i = ri[p] as usize;
-                    let l = lv[p];
-                    let xi = &mut x[i];
-                    for c in 0..W {
-                        xi[c] -= l * xj[c];
-                    }
-                }
-            }
-            // Backward: Lᵀ z = y.
-            for j in (0..n).rev() {
-                let p0 = cp[j] as usize;
-                let p1 = cp[j + 1] as usize;
-                let d = lv[p0];
-                let mut acc = [0.0f64; W];
-                for p in p0 + 1..p1 {
-                    let i = ri[p] as usize;
-                    let l = lv[p];
-                    let xi = &x[i];
-                    for c in 0..W {
-                        acc[c] += l * xi[c];
-                    }
-                }
-                let xj = &mut x[j];
-                for c in 0..W {
-                    xj[c] = (xj[c] - acc[c]) / d;
-                }
-            }
+            substitute_lanes::<W>(cp, ri, lv, x);
             for (i, xi) in x.iter().enumerate() {
                 let r = fwd[i];
                 let s = scale[r];
@@ -597,6 +654,24 @@ mod tests {
             .fold(0.0, f64::max);
         let bn = b.iter().map(|v| v.abs()).fold(0.0, f64::max);
         assert!(res <= 1e-12 * bn, "residual {res}");
+    }
+
+    #[test]
+    fn solve_lanes_matches_single_solves() {
+        let a = spd_matrix();
+        let n = a.n_rows();
+        let chol = Cholesky::factor(&a).unwrap();
+        let cols: Vec<Vec<f64>> = (0..3).map(|k| rhs(n, 11 + k)).collect();
+        let mut lanes: Vec<[f64; 4]> = (0..n).map(|i| [cols[0][i], cols[1][i], cols[2][i], 0.0]).collect();
+        let mut scratch = Vec::new();
+        chol.solve_lanes(&mut lanes, &mut scratch);
+        for (k, col) in cols.iter().enumerate() {
+            let x = chol.solve(col);
+            for i in 0..n {
+                assert!((lanes[i][k] - x[i]).abs() <= 1e-13 * (1.0 + x[i].abs()), "column {k} row {i}");
+            }
+        }
+        assert!(lanes.iter().all(|l| l[3] == 0.0));
     }
 
     #[test]
