@@ -40,7 +40,10 @@ pub use obj::{encode_obj, read_obj, read_obj_bytes, write_obj};
 pub use off::{read_off, read_off_bytes};
 pub use ply::{PlyEncoding, encode_ply, read_ply, read_ply_bytes, write_ply};
 pub use stl::{encode_stl, read_stl, read_stl_bytes, write_stl};
-pub use vtp::{encode_vtp, read_vtp, read_vtp_bytes, write_vtp};
+pub use vtp::{
+    PointDataError, VtpPointArray, encode_vtp, encode_vtp_with_fields, read_vtp, read_vtp_bytes, read_vtp_point_data,
+    read_vtp_point_data_bytes, read_vtp_with_point_data, read_vtp_with_point_data_bytes, write_vtp, write_vtp_with_fields,
+};
 
 /// Extensions [`read_mesh`] understands (lower case, without the dot).
 pub const MESH_EXTENSIONS: &[&str] = &["obj", "off", "ply", "stl", "vtp", "mat"];

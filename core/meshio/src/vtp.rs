@@ -1,4 +1,4 @@
-//! VTK XML PolyData (`.vtp`) reader and ASCII writer.
+//! VTK XML PolyData (`.vtp`) reader and ASCII writer, with point data.
 //!
 //! Reads the first `<Piece>`: `<Points>` (a 3-component DataArray) and
 //! `<Polys>` (`connectivity` and `offsets` DataArrays), polygons
@@ -7,10 +7,19 @@
 //! `header_type` — byte-count header) and `appended` (raw or base64
 //! `<AppendedData>`), any numeric `type`, either `byte_order`.
 //! Not supported (clear errors): compressed files (`compressor=`), triangle
-//! strips, several pieces. `Verts`, `Lines`, point and cell data are ignored.
+//! strips, several pieces. `Verts`, `Lines` and cell data are ignored.
+//!
+//! Point data (`<PointData>` DataArrays) is read by [`read_vtp_point_data`]
+//! and [`read_vtp_with_point_data`] as `(name, components, values)` with the
+//! values point-major (the components of point 0, then of point 1, …) and
+//! converted to `f64`; [`read_vtp`] ignores it.
 //!
 //! The writer produces ASCII XML that ParaView opens: Points as Float64,
-//! connectivity/offsets as Int64.
+//! connectivity/offsets as Int64, point data ([`encode_vtp_with_fields`]) as
+//! Float64 arrays written with the shortest round-trip formatting, so values
+//! read back bit-exactly. An array holding NaN or ±∞ (which VTK's ASCII
+//! parser does not accept) is written as a base64 `binary` array instead,
+//! still exact.
 
 use std::io::Write;
 use std::path::Path;
@@ -43,13 +52,49 @@ impl Tag<'_> {
     }
 }
 
+/// Replaces the five predefined XML entities and numeric character
+/// references (`&#10;`, `&#xA;`); anything else is kept as written.
 fn unescape(v: &[u8]) -> String {
-    String::from_utf8_lossy(v)
-        .replace("&lt;", "<")
-        .replace("&gt;", ">")
-        .replace("&quot;", "\"")
-        .replace("&apos;", "'")
-        .replace("&amp;", "&")
+    let s = String::from_utf8_lossy(v);
+    if !s.contains('&') {
+        return s.into_owned();
+    }
+    let mut out = String::with_capacity(s.len());
+    let mut rest: &str = &s;
+    while let Some(p) = rest.find('&') {
+        out.push_str(rest.get(..p).unwrap_or_default());
+        rest = rest.get(p..).unwrap_or_default();
+        let entity = rest.find(';').and_then(|e| rest.get(1..e).map(|name| (name, e)));
+        let decoded = entity.and_then(|(name, e)| {
+            let c = match name {
+                "lt" => Some('<'),
+                "gt" => Some('>'),
+                "quot" => Some('"'),
+                "apos" => Some('\''),
+                "amp" => Some('&'),
+                _ => {
+                    let code = match name.strip_prefix("#x").or_else(|| name.strip_prefix("#X")) {
+                        Some(hex) => u32::from_str_radix(hex, 16).ok(),
+                        None => name.strip_prefix('#').and_then(|d| d.parse().ok()),
+                    };
+                    code.and_then(char::from_u32)
+                }
+            };
+            c.map(|c| (c, e))
+        });
+        match decoded {
+            Some((c, e)) => {
+                out.push(c);
+                rest = rest.get(e + 1..).unwrap_or_default();
+            }
+            None => {
+                out.push('&');
+                rest = rest.get(1..).unwrap_or_default();
+            }
+        }
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Minimal XML scanner: collects the start tags of interest (with parents);
@@ -136,7 +181,12 @@ fn scan(xml: &[u8]) -> Result<Vec<Tag<'_>>, String> {
         let mut tag = Tag { name, attrs, text: &[], parents: stack.clone() };
         if name == b"DataArray" && !self_closing {
             let body = xml.get(content_start..).unwrap_or_default();
-            let end = memchr::memmem::find(body, b"</DataArray").ok_or("unterminated <DataArray>")?;
+            if memchr::memmem::find(body, b"</DataArray").is_none() {
+                return Err("unterminated <DataArray>".into());
+            }
+            // The data ends at the first child element (VTK 9 writes
+            // <InformationKey> elements after the values) or the end tag.
+            let end = memchr::memchr(b'<', body).unwrap_or(body.len());
             tag.text = body.get(..end).unwrap_or_default();
             i = content_start + end;
             stack.push(name);
@@ -290,8 +340,20 @@ fn read_array(tag: &Tag<'_>, ctx: &Ctx<'_>) -> Result<Vec<f64>, String> {
     }
 }
 
-/// Parses VTP content; `path` is only used in error messages.
-pub fn read_vtp_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh, ReadError> {
+/// A point-data array: its `Name`, its `NumberOfComponents` and its values,
+/// point-major (`values.len() == n_points * components`).
+pub type VtpPointArray = (String, usize, Vec<f64>);
+
+/// The scanned XML of a VTP file: its tags, the data context and its piece.
+struct Doc<'a> {
+    tags: Vec<Tag<'a>>,
+    ctx: Ctx<'a>,
+    piece: usize,
+    n_points: u64,
+}
+
+/// Splits off appended data, scans the XML and checks the root and the piece.
+fn parse_doc<'a>(bytes: &'a [u8], path: &Path) -> Result<Doc<'a>, ReadError> {
     let ferr = |field: &str, msg: String| ReadError::field(path, field, msg);
     if bytes.iter().all(u8::is_ascii_whitespace) {
         return Err(ferr("VTKFile", "the file is empty".into()));
@@ -331,24 +393,102 @@ pub fn read_vtp_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh, ReadError> {
         header_u64: root.attr("header_type") == Some("UInt64"),
         appended,
     };
-    let pieces: Vec<&Tag<'_>> = tags.iter().filter(|t| t.name == b"Piece").collect();
-    let Some(piece) = pieces.first() else {
+    let pieces: Vec<usize> = tags.iter().enumerate().filter(|(_, t)| t.name == b"Piece").map(|(i, _)| i).collect();
+    let Some(&piece) = pieces.first() else {
         return Err(ferr("Piece", "no <Piece> element".into()));
     };
     if pieces.len() > 1 {
         return Err(ferr("Piece", format!("{} pieces: only single-piece VTP files are supported", pieces.len())));
     }
+    let n_points = match tags.get(piece).and_then(|t| t.attr("NumberOfPoints")) {
+        None => 0,
+        Some(s) => s.trim().parse().map_err(|_| ferr("Piece", format!("invalid NumberOfPoints=\"{s}\"")))?,
+    };
+    Ok(Doc { tags, ctx, piece, n_points })
+}
+
+/// True for a DataArray directly inside the element `section`.
+fn in_section(t: &Tag<'_>, section: &[u8]) -> bool {
+    t.name == b"DataArray" && t.parents.last() == Some(&section)
+}
+
+/// Parses VTP content; `path` is only used in error messages.
+pub fn read_vtp_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh, ReadError> {
+    let doc = parse_doc(bytes, path)?;
+    mesh_from_doc(&doc, path)
+}
+
+/// Reads the `<PointData>` arrays of a VTP file (see [`VtpPointArray`]), in
+/// file order. A file without point data gives an empty list.
+pub fn read_vtp_point_data(path: &Path) -> Result<Vec<VtpPointArray>, ReadError> {
+    let bytes = crate::read_file(path)?;
+    read_vtp_point_data_bytes(&bytes, path)
+}
+
+/// [`read_vtp_point_data`] on content; `path` is only used in error messages.
+pub fn read_vtp_point_data_bytes(bytes: &[u8], path: &Path) -> Result<Vec<VtpPointArray>, ReadError> {
+    let doc = parse_doc(bytes, path)?;
+    point_data_from_doc(&doc, path)
+}
+
+/// Reads the mesh and the point data of a VTP file in one pass.
+pub fn read_vtp_with_point_data(path: &Path) -> Result<(TriMesh, Vec<VtpPointArray>), ReadError> {
+    let bytes = crate::read_file(path)?;
+    read_vtp_with_point_data_bytes(&bytes, path)
+}
+
+/// [`read_vtp_with_point_data`] on content; `path` is only used in error
+/// messages.
+pub fn read_vtp_with_point_data_bytes(bytes: &[u8], path: &Path) -> Result<(TriMesh, Vec<VtpPointArray>), ReadError> {
+    let doc = parse_doc(bytes, path)?;
+    Ok((mesh_from_doc(&doc, path)?, point_data_from_doc(&doc, path)?))
+}
+
+fn point_data_from_doc(doc: &Doc<'_>, path: &Path) -> Result<Vec<VtpPointArray>, ReadError> {
+    let mut out = Vec::new();
+    for (k, tag) in doc.tags.iter().filter(|t| in_section(t, b"PointData")).enumerate() {
+        let name = tag.attr("Name").map_or_else(|| format!("PointData_{k}"), str::to_string);
+        let field = format!("PointData/{name}");
+        let components = match tag.attr("NumberOfComponents") {
+            None => 1,
+            Some(s) => match s.trim().parse::<usize>() {
+                Ok(c) if c > 0 => c,
+                _ => return Err(ReadError::field(path, field, format!("invalid NumberOfComponents=\"{s}\""))),
+            },
+        };
+        let values = read_array(tag, &doc.ctx).map_err(|m| ReadError::field(path, field.clone(), m))?;
+        let expected = doc.n_points.saturating_mul(components as u64);
+        if values.len() as u64 != expected {
+            return Err(ReadError::field(
+                path,
+                field,
+                format!(
+                    "{} values for NumberOfPoints=\"{}\" with {components} component(s) (expected {expected})",
+                    values.len(),
+                    doc.n_points
+                ),
+            ));
+        }
+        out.push((name, components, values));
+    }
+    Ok(out)
+}
+
+fn mesh_from_doc(doc: &Doc<'_>, path: &Path) -> Result<TriMesh, ReadError> {
+    let ferr = |field: &str, msg: String| ReadError::field(path, field, msg);
+    let (tags, ctx, n_points) = (&doc.tags, &doc.ctx, doc.n_points);
+    let Some(piece) = tags.get(doc.piece) else {
+        return Err(ferr("Piece", "no <Piece> element".into()));
+    };
     let count = |name: &str| -> Result<u64, ReadError> {
         match piece.attr(name) {
             None => Ok(0),
             Some(s) => s.trim().parse().map_err(|_| ferr("Piece", format!("invalid {name}=\"{s}\""))),
         }
     };
-    let n_points = count("NumberOfPoints")?;
     if count("NumberOfStrips")? > 0 {
         return Err(ferr("Strips", "triangle strips are not supported".into()));
     }
-    let in_section = |t: &Tag<'_>, section: &[u8]| t.name == b"DataArray" && t.parents.last() == Some(&section);
     let Some(pts) = tags.iter().find(|t| in_section(t, b"Points")) else {
         return Err(ferr("Points", "no <Points> DataArray".into()));
     };
@@ -357,7 +497,7 @@ pub fn read_vtp_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh, ReadError> {
     {
         return Err(ferr("Points", format!("points have NumberOfComponents=\"{nc}\", expected 3")));
     }
-    let coords = read_array(pts, &ctx).map_err(|m| ferr("Points", m))?;
+    let coords = read_array(pts, ctx).map_err(|m| ferr("Points", m))?;
     if coords.len() as u64 != n_points.saturating_mul(3) {
         return Err(ferr(
             "Points",
@@ -379,8 +519,8 @@ pub fn read_vtp_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh, ReadError> {
     let (Some(conn_tag), Some(off_tag)) = (named("connectivity"), named("offsets")) else {
         return Err(ferr("Polys", "no <Polys> with 'connectivity' and 'offsets' DataArrays: the file has no polygons".into()));
     };
-    let conn = read_array(conn_tag, &ctx).map_err(|m| ferr("Polys/connectivity", m))?;
-    let offs = read_array(off_tag, &ctx).map_err(|m| ferr("Polys/offsets", m))?;
+    let conn = read_array(conn_tag, ctx).map_err(|m| ferr("Polys/connectivity", m))?;
+    let offs = read_array(off_tag, ctx).map_err(|m| ferr("Polys/offsets", m))?;
     let mut faces = Vec::with_capacity(conn.len() / 3);
     let mut poly: Vec<u32> = Vec::new();
     let mut start = 0usize;
@@ -414,14 +554,144 @@ pub fn read_vtp_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh, ReadError> {
     build_mesh(path, Location::Field("Polys".into()), vertices, faces)
 }
 
+/// Why point data cannot be written: the array it concerns and what is wrong.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("point data array '{name}': {message}")]
+pub struct PointDataError {
+    /// The array's name.
+    pub name: String,
+    /// What is wrong, for a human.
+    pub message: String,
+}
+
 /// Encodes a mesh as ASCII VTK XML PolyData.
 pub fn encode_vtp(mesh: &TriMesh) -> Vec<u8> {
-    let mut o = Vec::with_capacity(64 * mesh.n_vertices() + 40 * mesh.n_faces() + 1024);
+    encode(mesh, &[])
+}
+
+/// Encodes a mesh and point data as VTK XML PolyData (ParaView-compatible).
+///
+/// Each entry of `fields` is `(name, components, values)`, values point-major
+/// (`values.len() == n_vertices * components`, `components >= 1`). Arrays are
+/// written as `Float64` DataArrays inside `<PointData>` (with
+/// `NumberOfComponents` when it is not 1), in ASCII with the shortest
+/// round-trip formatting; an array holding NaN or ±∞ is written as base64
+/// `binary` instead. The first 1-component array is marked as the active
+/// `Scalars` and the first 3-component one as the active `Vectors`.
+///
+/// Fails when a name is empty or repeated or a length does not match.
+pub fn encode_vtp_with_fields(mesh: &TriMesh, fields: &[(&str, usize, &[f64])]) -> Result<Vec<u8>, PointDataError> {
+    let n = mesh.n_vertices();
+    let err = |name: &str, message: String| PointDataError { name: name.to_string(), message };
+    for (k, &(name, components, values)) in fields.iter().enumerate() {
+        if name.is_empty() {
+            return Err(err(name, "the name is empty".into()));
+        }
+        if fields.get(..k).unwrap_or_default().iter().any(|f| f.0 == name) {
+            return Err(err(name, "the name is used twice".into()));
+        }
+        if components == 0 {
+            return Err(err(name, "0 components".into()));
+        }
+        if Some(values.len()) != n.checked_mul(components) {
+            return Err(err(
+                name,
+                format!(
+                    "{} values, but the mesh has {n} vertices × {components} component(s) = {}",
+                    values.len(),
+                    n * components
+                ),
+            ));
+        }
+    }
+    Ok(encode(mesh, fields))
+}
+
+/// Writes a mesh and point data as VTP (see [`encode_vtp_with_fields`]).
+pub fn write_vtp_with_fields(path: &Path, mesh: &TriMesh, fields: &[(&str, usize, &[f64])]) -> Result<(), WriteError> {
+    let bytes = encode_vtp_with_fields(mesh, fields)
+        .map_err(|e| WriteError::Invalid { path: path.to_path_buf(), message: e.to_string() })?;
+    std::fs::write(path, bytes).map_err(|e| WriteError::io(path, e))
+}
+
+/// Escapes a string for an XML attribute value.
+fn escape_attr(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&apos;"),
+            '\n' => o.push_str("&#10;"),
+            '\r' => o.push_str("&#13;"),
+            '\t' => o.push_str("&#9;"),
+            c => o.push(c),
+        }
+    }
+    o
+}
+
+/// One point-data DataArray (lengths already checked).
+fn encode_point_array(o: &mut Vec<u8>, name: &str, components: usize, values: &[f64]) {
+    let nc = if components == 1 { String::new() } else { format!(" NumberOfComponents=\"{components}\"") };
+    let name = escape_attr(name);
+    if values.iter().all(|v| v.is_finite()) {
+        let _ = writeln!(o, "        <DataArray type=\"Float64\" Name=\"{name}\"{nc} format=\"ascii\">");
+        let per_line = (6 / components).max(1) * components;
+        for line in values.chunks(per_line) {
+            o.extend_from_slice(b"          ");
+            for (k, v) in line.iter().enumerate() {
+                if k > 0 {
+                    o.push(b' ');
+                }
+                let _ = write!(o, "{v:?}");
+            }
+            o.push(b'\n');
+        }
+    } else {
+        // VTK's ASCII parser rejects nan/inf: keep the exact bits in base64.
+        let _ = writeln!(o, "        <DataArray type=\"Float64\" Name=\"{name}\"{nc} format=\"binary\">");
+        let mut raw = Vec::with_capacity(8 + 8 * values.len());
+        raw.extend_from_slice(&(8 * values.len() as u64).to_le_bytes());
+        for v in values {
+            raw.extend_from_slice(&v.to_le_bytes());
+        }
+        o.extend_from_slice(b"          ");
+        o.extend_from_slice(base64::engine::general_purpose::STANDARD.encode(&raw).as_bytes());
+        o.push(b'\n');
+    }
+    o.extend_from_slice(b"        </DataArray>\n");
+}
+
+/// The XML text (fields already validated).
+fn encode(mesh: &TriMesh, fields: &[(&str, usize, &[f64])]) -> Vec<u8> {
+    let field_bytes: usize = fields.iter().map(|f| 24 * f.2.len() + 128).sum();
+    let mut o = Vec::with_capacity(64 * mesh.n_vertices() + 40 * mesh.n_faces() + field_bytes + 1024);
     let _ = write!(
         o,
-        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{}\">\n      <Points>\n        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"ascii\">\n",
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{}\">\n",
         mesh.n_vertices(),
         mesh.n_faces()
+    );
+    if !fields.is_empty() {
+        o.extend_from_slice(b"      <PointData");
+        if let Some(f) = fields.iter().find(|f| f.1 == 1) {
+            let _ = write!(o, " Scalars=\"{}\"", escape_attr(f.0));
+        }
+        if let Some(f) = fields.iter().find(|f| f.1 == 3) {
+            let _ = write!(o, " Vectors=\"{}\"", escape_attr(f.0));
+        }
+        o.extend_from_slice(b">\n");
+        for &(name, components, values) in fields {
+            encode_point_array(&mut o, name, components, values);
+        }
+        o.extend_from_slice(b"      </PointData>\n");
+    }
+    let _ = write!(
+        o,
+        "      <Points>\n        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"ascii\">\n"
     );
     for v in mesh.vertices() {
         let _ = writeln!(o, "          {:?} {:?} {:?}", v[0], v[1], v[2]);
@@ -460,5 +730,131 @@ mod tests {
         let m = read_vtp_bytes(x, Path::new("q.vtp")).unwrap();
         assert_eq!(m.faces(), &[[0, 1, 2], [0, 2, 3]]);
         assert_eq!(read_vtp_bytes(&encode_vtp(&m), Path::new("q.vtp")).unwrap(), m);
+    }
+
+    fn tet() -> TriMesh {
+        TriMesh::new(
+            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn point_data_round_trip_is_bit_exact() {
+        let m = tet();
+        let s = [0.1, 1.0 / 3.0, -2.5e-300, 7.0];
+        let v = [0.1, 0.2, 0.3, 1e20, -1e-20, 0.0, -0.0, 5.0, 6.0, f64::MIN_POSITIVE, f64::MAX, 2.0f64.sqrt()];
+        let bytes = encode_vtp_with_fields(&m, &[("conc & <c>", 1, &s), ("velocity", 3, &v)]).unwrap();
+        let text = String::from_utf8(bytes.clone()).unwrap();
+        assert!(text.contains("<PointData Scalars=\"conc &amp; &lt;c&gt;\" Vectors=\"velocity\">"));
+        assert!(text.contains("NumberOfComponents=\"3\" format=\"ascii\""));
+        let (mesh, data) = read_vtp_with_point_data_bytes(&bytes, Path::new("f.vtp")).unwrap();
+        assert_eq!(mesh, m);
+        assert_eq!(data.len(), 2);
+        assert_eq!(data[0].0, "conc & <c>");
+        assert_eq!(data[0].1, 1);
+        assert_eq!(data[1].1, 3);
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&data[0].2), bits(&s));
+        assert_eq!(bits(&data[1].2), bits(&v));
+        // The plain reader ignores the point data.
+        assert_eq!(read_vtp_bytes(&bytes, Path::new("f.vtp")).unwrap(), m);
+        assert!(read_vtp_point_data_bytes(&encode_vtp(&m), Path::new("f.vtp")).unwrap().is_empty());
+    }
+
+    #[test]
+    fn non_finite_point_data_is_written_in_binary() {
+        let m = tet();
+        let s = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1.5];
+        let bytes = encode_vtp_with_fields(&m, &[("h", 1, &s)]).unwrap();
+        assert!(String::from_utf8_lossy(&bytes).contains("Name=\"h\" format=\"binary\""));
+        let data = read_vtp_point_data_bytes(&bytes, Path::new("f.vtp")).unwrap();
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&data[0].2), bits(&s));
+    }
+
+    #[test]
+    fn ascii_nan_and_inf_tokens_are_read() {
+        let x = br#"<VTKFile type="PolyData"><PolyData><Piece NumberOfPoints="3" NumberOfPolys="1">
+<PointData><DataArray type="Float32" Name="a" format="ascii">nan inf -inf</DataArray></PointData>
+<Points><DataArray type="Float64" NumberOfComponents="3" format="ascii">0 0 0 1 0 0 1 1 0</DataArray></Points>
+<Polys><DataArray type="Int32" Name="connectivity">0 1 2</DataArray><DataArray type="Int32" Name="offsets">3</DataArray></Polys>
+</Piece></PolyData></VTKFile>"#;
+        let d = read_vtp_point_data_bytes(x, Path::new("q.vtp")).unwrap();
+        assert!(d[0].2[0].is_nan());
+        assert_eq!(&d[0].2[1..], &[f64::INFINITY, f64::NEG_INFINITY]);
+    }
+
+    #[test]
+    fn appended_and_binary_point_data_are_read() {
+        use base64::Engine as _;
+        let enc = |vals: &[f64]| {
+            let mut raw = (8 * vals.len() as u32).to_le_bytes().to_vec();
+            vals.iter().for_each(|v| raw.extend(v.to_le_bytes()));
+            raw
+        };
+        let pts = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0];
+        let vel = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
+        let b64 = base64::engine::general_purpose::STANDARD.encode(enc(&[0.5, 0.25, 0.125]));
+        let mut appended = enc(&pts);
+        let off = appended.len();
+        appended.extend(enc(&vel));
+        let mut x = format!(
+            r#"<VTKFile type="PolyData" header_type="UInt32"><PolyData><Piece NumberOfPoints="3" NumberOfPolys="1">
+<PointData><DataArray type="Float64" Name="s" format="binary">{b64}</DataArray>
+<DataArray type="Float64" Name="v" NumberOfComponents="3" format="appended" offset="{off}"/></PointData>
+<Points><DataArray type="Float64" NumberOfComponents="3" format="appended" offset="0"/></Points>
+<Polys><DataArray type="Int32" Name="connectivity">0 1 2</DataArray><DataArray type="Int32" Name="offsets">3</DataArray></Polys>
+</Piece></PolyData><AppendedData encoding="raw">_"#
+        )
+        .into_bytes();
+        x.extend(appended);
+        x.extend(b"</AppendedData></VTKFile>");
+        let (m, d) = read_vtp_with_point_data_bytes(&x, Path::new("a.vtp")).unwrap();
+        assert_eq!(m.n_vertices(), 3);
+        assert_eq!(d, vec![("s".to_string(), 1, vec![0.5, 0.25, 0.125]), ("v".to_string(), 3, vel.to_vec())]);
+    }
+
+    #[test]
+    fn bad_point_data_is_reported() {
+        let m = tet();
+        let e = encode_vtp_with_fields(&m, &[("c", 1, &[1.0, 2.0])]).unwrap_err();
+        assert_eq!(e.name, "c");
+        assert!(e.message.contains("2 values"), "{e}");
+        assert!(encode_vtp_with_fields(&m, &[("", 1, &[0.0; 4])]).is_err());
+        assert!(encode_vtp_with_fields(&m, &[("a", 1, &[0.0; 4]), ("a", 1, &[0.0; 4])]).is_err());
+        let x = br#"<VTKFile type="PolyData"><PolyData><Piece NumberOfPoints="3" NumberOfPolys="1">
+<PointData><DataArray type="Float64" Name="short" format="ascii">1 2</DataArray></PointData>
+<Points><DataArray type="Float64" NumberOfComponents="3" format="ascii">0 0 0 1 0 0 1 1 0</DataArray></Points>
+<Polys><DataArray type="Int32" Name="connectivity">0 1 2</DataArray><DataArray type="Int32" Name="offsets">3</DataArray></Polys>
+</Piece></PolyData></VTKFile>"#;
+        let e = read_vtp_point_data_bytes(x, Path::new("q.vtp")).unwrap_err().to_string();
+        assert!(e.contains("q.vtp") && e.contains("PointData/short") && e.contains("2 values"), "{e}");
+    }
+
+    #[test]
+    fn attribute_entities_are_decoded() {
+        assert_eq!(unescape(b"a&amp;lt;b &#10;&#x41;&bogus; &"), "a&lt;b \nA&bogus; &");
+    }
+
+    #[test]
+    fn information_keys_after_the_values_are_skipped() {
+        // As VTK 9's vtkXMLPolyDataWriter writes 3-component arrays.
+        let x = br#"<VTKFile type="PolyData"><PolyData><Piece NumberOfPoints="3" NumberOfPolys="1">
+<PointData><DataArray type="Float64" Name="v" NumberOfComponents="3" format="ascii" RangeMin="0" RangeMax="1">
+1 2 3 4 5 6 7 8 9
+<InformationKey name="L2_NORM_RANGE" location="vtkDataArray" length="2"><Value index="0">
+1
+</Value><Value index="1">2</Value></InformationKey>
+</DataArray></PointData>
+<Points><DataArray type="Float64" NumberOfComponents="3" format="ascii">0 0 0 1 0 0 1 1 0
+<InformationKey name="L2_NORM_RANGE" location="vtkDataArray" length="2"><Value index="0">0</Value></InformationKey>
+</DataArray></Points>
+<Polys><DataArray type="Int32" Name="connectivity">0 1 2</DataArray><DataArray type="Int32" Name="offsets">3</DataArray></Polys>
+</Piece></PolyData></VTKFile>"#;
+        assert_eq!(read_vtp_bytes(x, Path::new("k.vtp")).unwrap().vertices()[2], [1.0, 1.0, 0.0]);
+        let d = read_vtp_point_data_bytes(x, Path::new("k.vtp")).unwrap();
+        assert_eq!(d, vec![("v".to_string(), 3, vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])]);
     }
 }

@@ -11,7 +11,7 @@
 //!   colour bar.
 //!
 //! * [`npy`]: NumPy `.npy` files (numeric and pickled object arrays) read and
-//!   write, and uncompressed `.npz` archives.
+//!   write, and uncompressed `.npz` archives read and write.
 //!
 //! The library never prints; every error names the file it concerns.
 
@@ -26,8 +26,8 @@ use std::path::{Path, PathBuf};
 pub use csv::{Column, ColumnKind, Row, Table, read_table, write_table};
 pub use heatmap::{ColorScale, HeatmapOptions, heatmap};
 pub use npy::{
-    NpyArray, NpyValueError, PyValue, read_npy, read_npy_bytes, write_npy, write_npy_f64,
-    write_npy_i64, write_npz,
+    NpyArray, NpyValueError, PyValue, read_npy, read_npy_bytes, read_npz, read_npz_bytes,
+    write_npy, write_npy_f64, write_npy_i64, write_npz,
 };
 pub use plot::{Panel, Series, evolution_summary, line_plot};
 

@@ -1,5 +1,5 @@
 //! NumPy `.npy` files (format versions 1.0, 2.0 and 3.0), read and write, and
-//! uncompressed `.npz` archives (write).
+//! uncompressed `.npz` archives, read and write.
 //!
 //! The Python toolbox stores vertex indices (`sources.npy`, `source_sink.npy`,
 //! `vert_ref_geo.npy`) and landmark pairs as `.npy` files. Plain numeric arrays
@@ -1034,4 +1034,358 @@ pub fn npz_bytes(arrays: &[(&str, &NpyArray)]) -> Result<Vec<u8>, String> {
 pub fn write_npz(path: &Path, arrays: &[(&str, &NpyArray)]) -> Result<(), ReportError> {
     let bytes = npz_bytes(arrays).map_err(|m| ReportError::invalid(path, m))?;
     write_file(path, &bytes)
+}
+
+fn le_u16(b: &[u8], at: usize) -> Option<u16> {
+    Some(u16::from_le_bytes(
+        b.get(at..at.checked_add(2)?)?.try_into().ok()?,
+    ))
+}
+
+fn le_u32(b: &[u8], at: usize) -> Option<u32> {
+    Some(u32::from_le_bytes(
+        b.get(at..at.checked_add(4)?)?.try_into().ok()?,
+    ))
+}
+
+fn le_u64(b: &[u8], at: usize) -> Option<u64> {
+    Some(u64::from_le_bytes(
+        b.get(at..at.checked_add(8)?)?.try_into().ok()?,
+    ))
+}
+
+fn to_usize(v: u64, at: usize, what: &str) -> Result<usize, At> {
+    usize::try_from(v).map_err(|_| At::new(at, format!("{what} {v} is too large")))
+}
+
+/// Reads an `.npz` archive (see [`read_npz_bytes`]).
+pub fn read_npz(path: &Path) -> Result<Vec<(String, NpyArray)>, ReportError> {
+    let bytes = std::fs::read(path).map_err(|e| ReportError::io(path, e))?;
+    read_npz_bytes(&bytes, path)
+}
+
+/// Reads the arrays of an `.npz` archive, in archive order, as
+/// `(key, array)` with the key being the entry name without `.npy` — the
+/// names `np.load(f)[key]` uses. `path_for_errors` names the file in errors.
+///
+/// Supported: stored (uncompressed) entries, as written by [`write_npz`] and
+/// by `np.savez` (including its ZIP64 local headers). Entries compressed
+/// with deflate (`np.savez_compressed`) are reported as an error naming the
+/// entry, as are encrypted entries, CRC mismatches and malformed headers.
+/// Entries whose name does not end in `.npy` are skipped (numpy returns them
+/// as raw bytes). Errors are [`ReportError::Npy`] with the byte offset in the
+/// archive.
+pub fn read_npz_bytes(
+    bytes: &[u8],
+    path_for_errors: &Path,
+) -> Result<Vec<(String, NpyArray)>, ReportError> {
+    parse_npz(bytes).map_err(|e| e.into_error(path_for_errors))
+}
+
+fn parse_npz(b: &[u8]) -> Result<Vec<(String, NpyArray)>, At> {
+    const EOCD: u32 = 0x0605_4b50;
+    const EOCD64: u32 = 0x0606_4b50;
+    const LOCATOR64: u32 = 0x0706_4b50;
+    const CENTRAL: u32 = 0x0201_4b50;
+    const LOCAL: u32 = 0x0403_4b50;
+    if b.len() < 22 {
+        return Err(At::new(
+            0,
+            format!(
+                "not a ZIP archive: {} bytes, shorter than an end-of-central-directory record",
+                b.len()
+            ),
+        ));
+    }
+    // The end-of-central-directory record is followed by a comment of at
+    // most 65535 bytes.
+    let last = b.len() - 22;
+    let first = last.saturating_sub(0xFFFF);
+    let eocd = (first..=last)
+        .rev()
+        .find(|&i| le_u32(b, i) == Some(EOCD))
+        .ok_or_else(|| {
+            At::new(
+                last,
+                "not a ZIP archive (no end-of-central-directory record): not an .npz file or truncated",
+            )
+        })?;
+    let short = |at: usize| At::new(at, "truncated ZIP record");
+    let mut count = u64::from(le_u16(b, eocd + 10).ok_or_else(|| short(eocd))?);
+    let mut cd_offset = u64::from(le_u32(b, eocd + 16).ok_or_else(|| short(eocd))?);
+    if count == 0xFFFF || cd_offset == 0xFFFF_FFFF {
+        // ZIP64: the locator sits just before the end record.
+        let loc = eocd
+            .checked_sub(20)
+            .filter(|&l| le_u32(b, l) == Some(LOCATOR64))
+            .ok_or_else(|| {
+                At::new(
+                    eocd,
+                    "ZIP64 archive without a ZIP64 end-of-central-directory locator",
+                )
+            })?;
+        let rec = le_u64(b, loc + 8).ok_or_else(|| short(loc))?;
+        let rec = to_usize(rec, loc + 8, "ZIP64 record offset")?;
+        if le_u32(b, rec) != Some(EOCD64) {
+            return Err(At::new(rec, "bad ZIP64 end-of-central-directory record"));
+        }
+        count = le_u64(b, rec + 32).ok_or_else(|| short(rec))?;
+        cd_offset = le_u64(b, rec + 48).ok_or_else(|| short(rec))?;
+    }
+    let mut at = to_usize(cd_offset, eocd + 16, "central directory offset")?;
+    let mut out: Vec<(String, NpyArray)> = Vec::new();
+    for k in 0..count {
+        if le_u32(b, at) != Some(CENTRAL) {
+            return Err(At::new(
+                at,
+                format!("central directory entry {k} of {count}: bad signature"),
+            ));
+        }
+        let field16 = |off: usize| le_u16(b, at + off).ok_or_else(|| short(at));
+        let field32 = |off: usize| le_u32(b, at + off).ok_or_else(|| short(at));
+        let flags = field16(8)?;
+        let method = field16(10)?;
+        let crc = field32(16)?;
+        let mut csize = u64::from(field32(20)?);
+        let mut usize_ = u64::from(field32(24)?);
+        let name_len = usize::from(field16(28)?);
+        let extra_len = usize::from(field16(30)?);
+        let comment_len = usize::from(field16(32)?);
+        let mut local = u64::from(field32(42)?);
+        let name_at = at + 46;
+        let name_bytes = b
+            .get(name_at..name_at + name_len)
+            .ok_or_else(|| short(at))?;
+        let name = String::from_utf8_lossy(name_bytes).into_owned();
+        let extra = b
+            .get(name_at + name_len..name_at + name_len + extra_len)
+            .ok_or_else(|| short(at))?;
+        // ZIP64 extended information: the 0xFFFFFFFF fields, in order.
+        let mut e = 0usize;
+        while let (Some(id), Some(len)) = (le_u16(extra, e), le_u16(extra, e + 2)) {
+            let body = extra
+                .get(e + 4..e + 4 + usize::from(len))
+                .unwrap_or_default();
+            if id == 1 {
+                let mut p = 0usize;
+                for v in [&mut usize_, &mut csize, &mut local] {
+                    if *v == 0xFFFF_FFFF {
+                        *v = le_u64(body, p).ok_or_else(|| {
+                            At::new(at, format!("entry '{name}': truncated ZIP64 extra field"))
+                        })?;
+                        p += 8;
+                    }
+                }
+            }
+            e += 4 + usize::from(len);
+        }
+        let entry_err = |at: usize, m: String| At::new(at, format!("entry '{name}': {m}"));
+        if flags & 1 != 0 {
+            return Err(entry_err(at, "encrypted entries are not supported".into()));
+        }
+        if method != 0 {
+            let what = if method == 8 { " (deflate)" } else { "" };
+            return Err(entry_err(
+                at,
+                format!(
+                    "compressed with method {method}{what}: only uncompressed .npz archives \
+                     (np.savez, not np.savez_compressed) are supported"
+                ),
+            ));
+        }
+        if csize != usize_ {
+            return Err(entry_err(
+                at,
+                format!("stored entry with compressed size {csize} != size {usize_}"),
+            ));
+        }
+        let local = to_usize(local, at + 42, "local header offset")?;
+        if le_u32(b, local) != Some(LOCAL) {
+            return Err(entry_err(local, "bad local header signature".into()));
+        }
+        let lname = usize::from(le_u16(b, local + 26).ok_or_else(|| short(local))?);
+        let lextra = usize::from(le_u16(b, local + 28).ok_or_else(|| short(local))?);
+        let start = local + 30 + lname + lextra;
+        let size = to_usize(csize, at + 20, "entry size")?;
+        let data = start
+            .checked_add(size)
+            .and_then(|end| b.get(start..end))
+            .ok_or_else(|| {
+                entry_err(
+                    start,
+                    format!(
+                        "{size} data bytes from byte {start}, but the archive has {} bytes",
+                        b.len()
+                    ),
+                )
+            })?;
+        let actual = crc32(data);
+        if actual != crc {
+            return Err(entry_err(
+                start,
+                format!(
+                    "CRC-32 mismatch (stored {crc:08x}, computed {actual:08x}): the archive is corrupt"
+                ),
+            ));
+        }
+        if let Some(key) = name.strip_suffix(".npy") {
+            if out.iter().any(|(k, _)| k == key) {
+                return Err(entry_err(at, "the archive holds this entry twice".into()));
+            }
+            let array = parse_npy(data).map_err(|e| {
+                At::new(
+                    start.saturating_add(e.offset),
+                    format!("entry '{name}': {}", e.message),
+                )
+            })?;
+            out.push((key.to_string(), array));
+        }
+        at = name_at + name_len + extra_len + comment_len;
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod npz_tests {
+    use super::*;
+
+    /// Two arrays written by Python's `zipfile` the way `np.savez` does
+    /// (`force_zip64=True`: ZIP64 local headers with 0xFFFFFFFF sizes):
+    /// `a` = float64 [0.5, -1.25, 3.0], `b` = int32 [[1, 2], [3, 4]].
+    const NUMPY_STYLE: &[&str] = &[
+        "504b03042d0000000000000021009abd563affffffffffffffff05001400612e6e707901001000980000000000000098",
+        "00000000000000934e554d5059010076007b276465736372273a20273c6638272c2027666f727472616e5f6f72646572",
+        "273a2046616c73652c20277368617065273a2028332c292c207d20202020202020202020202020202020202020202020",
+        "20202020202020202020202020202020202020202020202020202020202020202020202020200a000000000000e03f00",
+        "0000000000f4bf0000000000000840504b03042d0000000000000021007bc8617cffffffffffffffff05001400622e6e",
+        "70790100100090000000000000009000000000000000934e554d5059010076007b276465736372273a20273c6934272c",
+        "2027666f727472616e5f6f72646572273a2046616c73652c20277368617065273a2028322c2032292c207d2020202020",
+        "202020202020202020202020202020202020202020202020202020202020202020202020202020202020202020202020",
+        "20202020200a01000000020000000300000004000000504b01022d032d0000000000000021009abd563a980000009800",
+        "0000050000000000000000000000800100000000612e6e7079504b01022d032d0000000000000021007bc8617c900000",
+        "00900000000500000000000000000000008001cf000000622e6e7079504b050600000000020002006600000096010000",
+        "0000",
+    ];
+
+    fn unhex(lines: &[&str]) -> Vec<u8> {
+        let s: String = lines.concat();
+        (0..s.len() / 2)
+            .map(|i| u8::from_str_radix(&s[2 * i..2 * i + 2], 16).unwrap())
+            .collect()
+    }
+
+    #[test]
+    fn round_trip_with_write_npz() {
+        let a = NpyArray::F64 {
+            shape: vec![3, 2],
+            data: vec![0.1, -0.0, f64::NAN, 1e300, f64::INFINITY, 5e-324],
+        };
+        let b = NpyArray::I64 {
+            shape: vec![4],
+            data: vec![i64::MIN, -1, 0, i64::MAX],
+        };
+        let c = NpyArray::Bool {
+            shape: vec![2],
+            data: vec![true, false],
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.npz");
+        write_npz(&path, &[("speed", &a), ("ids", &b), ("mask", &c)]).unwrap();
+        let back = read_npz(&path).unwrap();
+        let keys: Vec<&str> = back.iter().map(|(k, _)| k.as_str()).collect();
+        assert_eq!(keys, ["speed", "ids", "mask"]);
+        let bits = |x: &NpyArray| {
+            x.as_f64()
+                .unwrap()
+                .iter()
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(back[0].1.shape(), &[3, 2]);
+        assert_eq!(bits(&back[0].1), bits(&a));
+        assert_eq!(back[1].1, b);
+        assert_eq!(back[2].1, c);
+        assert!(
+            read_npz_bytes(&npz_bytes(&[]).unwrap(), Path::new("e.npz"))
+                .unwrap()
+                .is_empty()
+        );
+    }
+
+    #[test]
+    fn reads_numpy_style_zip64_headers() {
+        let bytes = unhex(NUMPY_STYLE);
+        let back = read_npz_bytes(&bytes, Path::new("np.npz")).unwrap();
+        assert_eq!(
+            back,
+            vec![
+                (
+                    "a".to_string(),
+                    NpyArray::F64 {
+                        shape: vec![3],
+                        data: vec![0.5, -1.25, 3.0]
+                    }
+                ),
+                (
+                    "b".to_string(),
+                    NpyArray::I64 {
+                        shape: vec![2, 2],
+                        data: vec![1, 2, 3, 4]
+                    }
+                ),
+            ]
+        );
+    }
+
+    #[test]
+    fn compressed_entries_are_a_clear_error() {
+        let a = NpyArray::F64 {
+            shape: vec![1],
+            data: vec![1.0],
+        };
+        let mut z = npz_bytes(&[("conc", &a)]).unwrap();
+        // mark the entry as deflated in the local and central headers
+        z[8] = 8;
+        let cd = z.len() - 22 - (46 + "conc.npy".len());
+        z[cd + 10] = 8;
+        let e = read_npz_bytes(&z, Path::new("c.npz"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("c.npz"), "{e}");
+        assert!(
+            e.contains("conc.npy") && e.contains("savez_compressed"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn corruption_is_an_error_naming_the_file_never_a_panic() {
+        let a = NpyArray::F64 {
+            shape: vec![4],
+            data: vec![1.0, 2.0, 3.0, 4.0],
+        };
+        let good = npz_bytes(&[("a", &a), ("b", &a)]).unwrap();
+        let p = Path::new("dir/frame_0001_fields.npz");
+        // flipped data byte: CRC mismatch
+        let mut z = good.clone();
+        let i = z.len() / 3;
+        z[i] ^= 0x40;
+        let e = read_npz_bytes(&z, p).unwrap_err().to_string();
+        assert!(e.contains("frame_0001_fields.npz"), "{e}");
+        // every truncation and every single-byte change is handled
+        for n in 0..good.len() {
+            let r = read_npz_bytes(&good[..n], p);
+            assert!(r.is_err(), "truncated to {n} bytes");
+            let mut z = good.clone();
+            z[n] = z[n].wrapping_add(0x55);
+            let _ = read_npz_bytes(&z, p);
+        }
+        let e = read_npz_bytes(b"hello world, not a zip at all", p).unwrap_err();
+        assert!(e.to_string().contains("not a ZIP archive"), "{e}");
+        assert!(matches!(
+            read_npz(Path::new("/nonexistent/x.npz")),
+            Err(ReportError::Io { .. })
+        ));
+    }
 }
