@@ -1,0 +1,479 @@
+//! The semi-implicit velocity operator and its solver.
+//!
+//! `𝒜 = ξM − ηW − θΔt s_max W + θΔt κ_max W M⁻¹ W − θΔt (E_shear + E_area) h W`
+//! (spec "Time integration"; `W` negative semi-definite, `M` lumped) is
+//! written here as `𝒜 = ξM + c₁W + c₂ W M⁻¹ W` with `c₁ ≤ 0`, `c₂ ≥ 0`.
+//!
+//! The fourth-order term makes `𝒜` a two-ring matrix whose Cholesky factor
+//! is several times denser than a Laplacian's (on 2,562 vertices: 2.4·10⁵
+//! factor entries, 4–20 ms per factorisation here). dynmesh never forms it.
+//! With `W̃ = −W`, `α = −c₁`, `β = c₂`, the product of two one-ring matrices
+//!
+//! `P = (√ξ M + a W̃) M⁻¹ (√ξ M + b W̃) = ξM + √ξ(a + b) W̃ + ab W̃M⁻¹W̃`
+//!
+//! equals `𝒜` exactly when `a + b = α/√ξ` and `ab = β` have real roots
+//! (`α² ≥ 4ξβ`); otherwise `a = b = √β` and, in the `M`-weighted
+//! eigenbasis of `W̃` (eigenvalue `λ`), `P⁻¹𝒜` has eigenvalues
+//! `(ξ + αλ + βλ²)/(√ξ + √βλ)² ∈ [½ + α/(4√(ξβ)), 1]`: a condition number
+//! of at most 2. `𝒜V = b` is then solved by conjugate gradients
+//! preconditioned with `P` (two one-ring Cholesky solves per iteration,
+//! `𝒜` applied matrix-free as two one-ring products) to a relative residual
+//! of [`CG_TOLERANCE`]: the solution of the spec's system, at a fraction of
+//! the cost of factoring it. One-ring factorisations reuse their symbolic
+//! analysis while the topology is unchanged.
+
+use dynmesh_mesh::CsrMatrix;
+use dynmesh_spectral::{Cholesky, mass_plus_stiffness};
+
+use crate::LabError;
+
+/// Relative residual `‖b − 𝒜V‖ ≤ tol ‖b‖` of every column.
+pub const CG_TOLERANCE: f64 = 1e-8;
+/// Iterations after which the solve is declared failed (the bound on the
+/// condition number makes ~15 the most ever needed at the tolerance).
+pub const MAX_CG_ITERATIONS: usize = 200;
+
+/// Columns solved together, interleaved row by row (three used).
+pub const LANES: usize = 4;
+type Lanes = [f64; LANES];
+
+/// `𝒜 = ξM + c₁W + c₂ W M⁻¹ W` on the current geometry, applied matrix-free.
+#[derive(Debug, Clone, Copy)]
+pub struct StiffOperator<'a> {
+    /// Cotangent stiffness (negative semi-definite).
+    pub w: &'a CsrMatrix,
+    /// Lumped mass (vertex areas, > 0).
+    pub mass: &'a [f64],
+    /// Friction ξ.
+    pub xi: f64,
+    /// Coefficient of `W` (≤ 0: viscosity, implicit tension and elasticity).
+    pub c1: f64,
+    /// Coefficient of `W M⁻¹ W` (≥ 0: implicit bending).
+    pub c2: f64,
+}
+
+/// `y = W x` on interleaved columns.
+fn spmv_lanes(w: &CsrMatrix, x: &[Lanes], y: &mut [Lanes]) {
+    let (rp, ci, va) = (w.row_ptr(), w.col_idx(), w.values());
+    for (i, yi) in y.iter_mut().enumerate() {
+        let mut acc = [0.0; LANES];
+        for p in rp[i]..rp[i + 1] {
+            let v = va[p];
+            let xj = &x[ci[p] as usize];
+            for c in 0..LANES {
+                acc[c] += v * xj[c];
+            }
+        }
+        *yi = acc;
+    }
+}
+
+impl StiffOperator<'_> {
+    /// `y = 𝒜 x` for one column.
+    pub fn apply(&self, x: &[f64], y: &mut [f64]) {
+        let n = self.mass.len();
+        let wx = self.w.mul_vec(x);
+        if self.c2 != 0.0 {
+            let t: Vec<f64> = wx.iter().zip(self.mass).map(|(v, m)| v / m).collect();
+            let wt = self.w.mul_vec(&t);
+            for i in 0..n {
+                y[i] = self.xi * self.mass[i] * x[i] + self.c1 * wx[i] + self.c2 * wt[i];
+            }
+        } else {
+            for i in 0..n {
+                y[i] = self.xi * self.mass[i] * x[i] + self.c1 * wx[i];
+            }
+        }
+    }
+
+    /// `y = 𝒜 x` on interleaved columns (`t` is scratch).
+    fn apply_lanes(&self, x: &[Lanes], y: &mut [Lanes], t: &mut [Lanes]) {
+        spmv_lanes(self.w, x, t);
+        if self.c2 != 0.0 {
+            for (ti, m) in t.iter_mut().zip(self.mass) {
+                for v in ti.iter_mut() {
+                    *v /= m;
+                }
+            }
+            spmv_lanes(self.w, t, y);
+            // y = c2·W M⁻¹ W x; t = M⁻¹ W x, so W x = M t.
+            for i in 0..y.len() {
+                let m = self.mass[i];
+                for c in 0..LANES {
+                    y[i][c] = self.xi * m * x[i][c] + self.c1 * m * t[i][c] + self.c2 * y[i][c];
+                }
+            }
+        } else {
+            for i in 0..y.len() {
+                let m = self.mass[i];
+                for c in 0..LANES {
+                    y[i][c] = self.xi * m * x[i][c] + self.c1 * t[i][c];
+                }
+            }
+        }
+    }
+}
+
+/// The product preconditioner `P = S_a M⁻¹ S_b` (see the module doc).
+#[derive(Debug)]
+struct Preconditioner {
+    sa: Cholesky,
+    /// `None` when `S_b = S_a`.
+    sb: Option<Cholesky>,
+    mass: Vec<f64>,
+    /// The coefficients it was built for.
+    c1: f64,
+    c2: f64,
+}
+
+impl Preconditioner {
+    /// Whether it was built for (nearly) the coefficients of `op`: a kept
+    /// preconditioner is only a good one for the same `Δt` and stiffness.
+    fn fits(&self, op: &StiffOperator<'_>) -> bool {
+        let close = |a: f64, b: f64| (a - b).abs() <= COEFFICIENT_TOLERANCE * a.abs().max(b.abs());
+        self.sa.n() == op.mass.len() && close(self.c1, op.c1) && close(self.c2, op.c2)
+    }
+
+    fn new(op: &StiffOperator<'_>, previous: Option<&Preconditioner>) -> Result<Self, LabError> {
+        let alpha = -op.c1;
+        let beta = op.c2;
+        let sxi = op.xi.sqrt();
+        let reuse = previous.map(|p| &p.sa);
+        if beta == 0.0 {
+            let s = mass_plus_stiffness(op.w, op.mass, op.xi, -alpha);
+            let sa = factor(reuse, &s)?;
+            return Ok(Self { sa, sb: None, mass: Vec::new(), c1: op.c1, c2: op.c2 });
+        }
+        let disc = alpha * alpha - 4.0 * op.xi * beta;
+        let (a, b) = if disc >= 0.0 {
+            let r = disc.sqrt();
+            ((alpha + r) / (2.0 * sxi), (alpha - r) / (2.0 * sxi))
+        } else {
+            (beta.sqrt(), beta.sqrt())
+        };
+        let sa = factor(reuse, &mass_plus_stiffness(op.w, op.mass, sxi, -a))?;
+        let sb = if a != b { Some(factor(Some(&sa), &mass_plus_stiffness(op.w, op.mass, sxi, -b))?) } else { None };
+        Ok(Self { sa, sb, mass: op.mass.to_vec(), c1: op.c1, c2: op.c2 })
+    }
+
+    /// `z ← P⁻¹ z` on interleaved columns.
+    fn apply(&self, z: &mut [Lanes], scratch: &mut Vec<Lanes>) {
+        self.sa.solve_lanes(z, scratch);
+        if self.mass.is_empty() {
+            return;
+        }
+        for (v, m) in z.iter_mut().zip(&self.mass) {
+            for x in v.iter_mut() {
+                *x *= m;
+            }
+        }
+        self.sb.as_ref().unwrap_or(&self.sa).solve_lanes(z, scratch);
+    }
+}
+
+/// Solves the velocity systems `𝒜 V = b` (three columns) and the
+/// unit-pressure response `𝒜 V_p = M n`.
+///
+/// The preconditioner is refactored every [`PRECONDITIONER_AGE`] solves,
+/// when `Δt` or the stiffness coefficients change by more than
+/// [`COEFFICIENT_TOLERANCE`], and when the topology changes; in between, the kept factors of an
+/// earlier step still bound the condition number closely (measured: a few
+/// percent more iterations), and the conjugate gradients always solve the
+/// current `𝒜` to [`CG_TOLERANCE`]. The pressure response is used only for
+/// the change of the pressure from the previous step (the flux condition
+/// that fixes the pressure is met exactly with any response), so it is
+/// recomputed with the preconditioner.
+#[derive(Debug, Default)]
+pub struct VelocitySolver {
+    pre: Option<Preconditioner>,
+    pressure_response: Vec<f64>,
+    age: usize,
+    scratch: Vec<Lanes>,
+    previous: Vec<Lanes>,
+    /// One-ring factorisations so far.
+    pub factorizations: u64,
+    /// Solves so far.
+    pub solves: u64,
+    /// Conjugate-gradient iterations so far.
+    pub iterations: u64,
+}
+
+/// Relative change of `c₁` or `c₂` (a new `Δt`, a new largest tension)
+/// beyond which the preconditioner is rebuilt.
+pub const COEFFICIENT_TOLERANCE: f64 = 0.05;
+
+/// Solves between refactorisations of the preconditioner.
+pub const PRECONDITIONER_AGE: usize = 20;
+
+impl VelocitySolver {
+    /// Forgets the factorisations and their symbolic analysis (topology change).
+    pub fn invalidate(&mut self) {
+        self.pre = None;
+        self.pressure_response.clear();
+        self.previous.clear();
+    }
+
+    /// Solves `𝒜 V = b` for `b` (`n × 3`, column-major) and returns `V` and
+    /// the unit-pressure response `V_p` (`n × 3`); `mn` is `M n` of the
+    /// current geometry. Errors: [`LabError::Solver`] when a factorisation
+    /// fails or the iterations do not converge.
+    pub fn solve(&mut self, op: &StiffOperator<'_>, b: &[f64], mn: &[f64]) -> Result<(Vec<f64>, Vec<f64>), LabError> {
+        let n = op.mass.len();
+        self.solves += 1;
+        let fresh = match &self.pre {
+            Some(p) => self.age >= PRECONDITIONER_AGE || !p.fits(op),
+            None => true,
+        };
+        if fresh {
+            let old = self.pre.take();
+            let p = Preconditioner::new(op, old.as_ref().filter(|p| p.sa.n() == n))?;
+            self.factorizations += if p.sb.is_some() { 2 } else { 1 };
+            self.pre = Some(p);
+            self.age = 0;
+        }
+        self.age += 1;
+        let pre = self.pre.as_ref().ok_or_else(|| LabError::Internal("no preconditioner".into()))?;
+        let interleave = |src: &[f64]| -> Vec<Lanes> {
+            (0..n).map(|i| [src[i], src[n + i], src[2 * n + i], 0.0]).collect()
+        };
+        let (x, it) = pcg_lanes(op, pre, &interleave(b), Some(&self.previous), &mut self.scratch)?;
+        self.iterations += it as u64;
+        self.previous.clone_from(&x);
+        let mut v = vec![0.0; 3 * n];
+        for (i, xi) in x.iter().enumerate() {
+            for c in 0..3 {
+                v[c * n + i] = xi[c];
+            }
+        }
+        if fresh || self.pressure_response.len() != 3 * n {
+            let (xp, it) = pcg_lanes(op, pre, &interleave(mn), None, &mut self.scratch)?;
+            self.iterations += it as u64;
+            let mut vp = vec![0.0; 3 * n];
+            for (i, xi) in xp.iter().enumerate() {
+                for c in 0..3 {
+                    vp[c * n + i] = xi[c];
+                }
+            }
+            self.pressure_response = vp;
+        }
+        Ok((v, self.pressure_response.clone()))
+    }
+}
+
+/// Preconditioned conjugate gradients on the interleaved columns (each
+/// column with its own step lengths), from `P⁻¹b`, until every column has
+/// `‖b − 𝒜x‖ ≤ CG_TOLERANCE ‖b‖`. Returns the solution and the iterations.
+fn pcg_lanes(
+    op: &StiffOperator<'_>,
+    pre: &Preconditioner,
+    b: &[Lanes],
+    guess: Option<&[Lanes]>,
+    scratch: &mut Vec<Lanes>,
+) -> Result<(Vec<Lanes>, usize), LabError> {
+    let n = b.len();
+    let dots = |x: &[Lanes], y: &[Lanes]| -> Lanes {
+        let mut d = [0.0; LANES];
+        for (a, b) in x.iter().zip(y) {
+            for c in 0..LANES {
+                d[c] += a[c] * b[c];
+            }
+        }
+        d
+    };
+    let bn = dots(b, b).map(f64::sqrt);
+    let mut t = vec![[0.0; LANES]; n];
+    let mut ax = vec![[0.0; LANES]; n];
+    let residual_of = |x: &[Lanes], ax: &mut Vec<Lanes>, t: &mut Vec<Lanes>| -> Vec<Lanes> {
+        op.apply_lanes(x, ax, t);
+        b.iter().zip(ax.iter()).map(|(b, y)| std::array::from_fn(|c| b[c] - y[c])).collect()
+    };
+    // Start from the better of P⁻¹b and the caller's guess (the previous
+    // step's solution), column by column.
+    let mut x = b.to_vec();
+    pre.apply(&mut x, scratch);
+    let mut r = residual_of(&x, &mut ax, &mut t);
+    if let Some(g) = guess.filter(|g| g.len() == n) {
+        let rg = residual_of(g, &mut ax, &mut t);
+        let (nr, ng) = (dots(&r, &r), dots(&rg, &rg));
+        for c in 0..LANES {
+            if ng[c] < nr[c] {
+                for i in 0..n {
+                    x[i][c] = g[i][c];
+                    r[i][c] = rg[i][c];
+                }
+            }
+        }
+    }
+    let done = |r: &[Lanes]| -> bool {
+        let rn = dots(r, r);
+        (0..LANES).all(|c| rn[c].sqrt() <= CG_TOLERANCE * bn[c])
+    };
+    if done(&r) {
+        return Ok((x, 0));
+    }
+    let mut z = r.clone();
+    pre.apply(&mut z, scratch);
+    let mut p = z.clone();
+    let mut rz = dots(&r, &z);
+    let mut ap = vec![[0.0; LANES]; n];
+    for it in 1..=MAX_CG_ITERATIONS {
+        op.apply_lanes(&p, &mut ap, &mut t);
+        let pap = dots(&p, &ap);
+        let alpha: Lanes = std::array::from_fn(|c| if pap[c] > 0.0 { rz[c] / pap[c] } else { 0.0 });
+        if (0..LANES).any(|c| pap[c] < 0.0 || pap[c].is_nan()) {
+            return Err(LabError::Solver(format!("the velocity operator is not positive definite (pᵀ𝒜p = {pap:?})")));
+        }
+        for i in 0..n {
+            for c in 0..LANES {
+                x[i][c] += alpha[c] * p[i][c];
+                r[i][c] -= alpha[c] * ap[i][c];
+            }
+        }
+        if done(&r) {
+            return Ok((x, it));
+        }
+        z.copy_from_slice(&r);
+        pre.apply(&mut z, scratch);
+        let rz_new = dots(&r, &z);
+        let beta: Lanes = std::array::from_fn(|c| if rz[c] > 0.0 { rz_new[c] / rz[c] } else { 0.0 });
+        rz = rz_new;
+        for i in 0..n {
+            for c in 0..LANES {
+                p[i][c] = z[i][c] + beta[c] * p[i][c];
+            }
+        }
+    }
+    Err(LabError::Solver(format!(
+        "conjugate gradients did not reach a relative residual of {CG_TOLERANCE:e} in {MAX_CG_ITERATIONS} iterations"
+    )))
+}
+
+/// Solves `A x = b` for a symmetric positive definite `A` by conjugate
+/// gradients with a Jacobi (diagonal) preconditioner, from `x` as the
+/// initial guess, to `‖b − Ax‖ ≤ tol ‖b‖`. Returns the iterations used, or
+/// `None` when `max_iter` was not enough (the caller then factors `A`).
+/// Used for the diffusion systems `M − Δt D W`, which are close to their
+/// diagonal at simulation time steps.
+pub fn jacobi_cg(a: &CsrMatrix, b: &[f64], x: &mut [f64], tol: f64, max_iter: usize) -> Option<usize> {
+    let n = a.n_rows();
+    let diag = a.diagonal();
+    if diag.iter().any(|d| !(*d > 0.0)) {
+        return None;
+    }
+    let dot = |x: &[f64], y: &[f64]| -> f64 { x.iter().zip(y).map(|(a, b)| a * b).sum() };
+    let bn = dot(b, b).sqrt();
+    if bn == 0.0 {
+        x.iter_mut().for_each(|v| *v = 0.0);
+        return Some(0);
+    }
+    let ax = a.mul_vec(x);
+    let mut r: Vec<f64> = b.iter().zip(&ax).map(|(b, y)| b - y).collect();
+    let mut z: Vec<f64> = r.iter().zip(&diag).map(|(r, d)| r / d).collect();
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    for it in 0..=max_iter {
+        if dot(&r, &r).sqrt() <= tol * bn {
+            return Some(it);
+        }
+        if it == max_iter {
+            break;
+        }
+        let ap = a.mul_vec(&p);
+        let pap = dot(&p, &ap);
+        if !(pap > 0.0) {
+            return None;
+        }
+        let alpha = rz / pap;
+        for i in 0..n {
+            x[i] += alpha * p[i];
+            r[i] -= alpha * ap[i];
+            z[i] = r[i] / diag[i];
+        }
+        let rz_new = dot(&r, &z);
+        let beta = rz_new / rz;
+        rz = rz_new;
+        for i in 0..n {
+            p[i] = z[i] + beta * p[i];
+        }
+    }
+    None
+}
+
+/// Factors `a`, reusing the symbolic analysis of `previous` when the pattern
+/// is the same.
+pub fn factor(previous: Option<&Cholesky>, a: &CsrMatrix) -> Result<Cholesky, LabError> {
+    let r = match previous {
+        Some(c) => c.refactor(a),
+        None => Cholesky::factor(a),
+    };
+    r.map_err(|e| LabError::Solver(e.to_string()))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use dynmesh_mesh::{laplacian_and_mass, shapes::icosphere};
+
+    fn dense_operator(w: &CsrMatrix, mass: &[f64], xi: f64, c1: f64, c2: f64) -> Vec<Vec<f64>> {
+        let wd = w.to_dense();
+        let n = mass.len();
+        let mut a = vec![vec![0.0; n]; n];
+        for i in 0..n {
+            for k in 0..n {
+                let mut p = 0.0;
+                for j in 0..n {
+                    p += wd[i][j] * wd[j][k] / mass[j];
+                }
+                a[i][k] = if i == k { xi * mass[i] } else { 0.0 } + c1 * wd[i][k] + c2 * p;
+            }
+        }
+        a
+    }
+
+    #[test]
+    fn matrix_free_operator_is_the_spec_matrix() {
+        let m = icosphere(2, 1.0);
+        let (w, mass) = laplacian_and_mass(&m);
+        let op = StiffOperator { w: &w, mass: &mass, xi: 1.3, c1: -0.02, c2: 3e-4 };
+        let a = dense_operator(&w, &mass, 1.3, -0.02, 3e-4);
+        let n = mass.len();
+        let x: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).sin()).collect();
+        let mut y = vec![0.0; n];
+        op.apply(&x, &mut y);
+        for i in 0..n {
+            let e: f64 = (0..n).map(|k| a[i][k] * x[k]).sum();
+            assert!((y[i] - e).abs() < 1e-12, "row {i}");
+        }
+    }
+
+    #[test]
+    fn solves_to_the_tolerance_in_both_preconditioner_regimes() {
+        let m = icosphere(3, 1.0);
+        let (w, mass) = laplacian_and_mass(&m);
+        let n = mass.len();
+        let mn: Vec<f64> = (0..3 * n).map(|i| mass[i % n]).collect();
+        let b: Vec<f64> = (0..3 * n).map(|i| mass[i % n] * ((i as f64) * 0.1).cos()).collect();
+        // (c1, c2): bending-dominated (complex roots, CG) and tension-dominated (exact product).
+        for (c1, c2, exact) in [(-0.0, 2e-4, false), (-0.02, 2e-4, false), (-0.2, 1e-4, true), (-0.05, 0.0, true)] {
+            let op = StiffOperator { w: &w, mass: &mass, xi: 1.0, c1, c2 };
+            let mut s = VelocitySolver::default();
+            let (v, vp) = s.solve(&op, &b, &mn).unwrap();
+            for c in 0..3 {
+                let mut y = vec![0.0; n];
+                op.apply(&v[c * n..(c + 1) * n], &mut y);
+                let r: f64 = y.iter().zip(&b[c * n..]).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+                let bn: f64 = b[c * n..(c + 1) * n].iter().map(|x| x * x).sum::<f64>().sqrt();
+                assert!(r <= 2.0 * CG_TOLERANCE * bn, "c1 {c1} c2 {c2}: residual {r:e}");
+                op.apply(&vp[c * n..(c + 1) * n], &mut y);
+                let r: f64 = y.iter().zip(&mn[c * n..]).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+                assert!(r <= 1e-8, "pressure response residual {r:e}");
+            }
+            if exact {
+                assert_eq!(s.iterations, 0, "P = 𝒜 needs no iteration (c1 {c1}, c2 {c2})");
+            } else {
+                assert!(s.iterations <= 6 * 20, "{} iterations", s.iterations);
+            }
+        }
+    }
+}
