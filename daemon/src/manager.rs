@@ -249,6 +249,33 @@ fn map_engine_event(st: &mut LiveState, out_root: &Path, ev: Event) -> Vec<Paylo
                 eta_seconds,
             })]
         }
+        Event::SimProgress {
+            scene,
+            time,
+            total_time,
+            steps_per_second,
+            step,
+            ..
+        } => {
+            // Simulation time as per-mille of the duration.
+            let total = 1000u64;
+            let done = if total_time > 0.0 { ((time / total_time).clamp(0.0, 1.0) * 1000.0).round() as u64 } else { 0 };
+            let sc = scene_mut(&mut st.session, &scene);
+            sc.frames_done = done;
+            sc.frames_total = total;
+            let eta_seconds = if steps_per_second > 0.0 && time > 0.0 && step > 0 {
+                (total_time - time).max(0.0) / time * step as f64 / steps_per_second
+            } else {
+                -1.0
+            };
+            vec![Payload::Progress(Progress {
+                scene,
+                stage: dynmesh_engine::lab_run::LAB_STAGE.to_string(),
+                done,
+                total,
+                eta_seconds,
+            })]
+        }
         Event::StageFinished { scene, stage } => {
             // the engine reports its last Progress itself; a cancelled stage
             // must not look finished, so nothing is synthesised here

@@ -70,7 +70,7 @@ fn watch_ctrl_c(cancel: dynmesh_engine::CancelToken) {
         let Ok(rt) = tokio::runtime::Builder::new_current_thread().enable_io().build() else { return };
         rt.block_on(async {
             if tokio::signal::ctrl_c().await.is_ok() {
-                eprintln!("interrupted: stopping after the current frames (Ctrl-C again to abort)");
+                eprintln!("interrupted: stopping after the current frames or step (Ctrl-C again to abort)");
                 cancel.cancel();
                 let _ = tokio::signal::ctrl_c().await;
                 std::process::exit(130);
@@ -90,6 +90,47 @@ pub fn convert(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
         eprintln!("FAILED: {}", f.reason);
     }
     Ok(if summary.failed.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+/// `dynmesh lab …`
+#[derive(Debug, clap::Subcommand)]
+pub enum LabCommand {
+    /// Run one experiment described in a YAML file (mesh, prepare, params,
+    /// config, initial field, total_time, dt_max, save_every, exp_name,
+    /// save_formats). Results go to
+    /// `<root>/Experiment_<NNN>_<timestamp>/<exp_name>/`. Ctrl-C stops after
+    /// the current step and saves what was computed (exit 130).
+    Run {
+        /// The experiment file.
+        experiment: PathBuf,
+        /// Root of the run folders (default: the file's `output_root`, else
+        /// `Results/Virtual_lab` in the working directory).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+/// Runs `dynmesh lab …`: exit 0 completed, 1 when the integration stopped
+/// with a diagnostic, 130 when interrupted.
+pub fn lab(cmd: &LabCommand) -> anyhow::Result<ExitCode> {
+    let LabCommand::Run { experiment, out } = cmd;
+    let cfg = dynmesh_engine::ExperimentConfig::from_file(experiment)?;
+    let cancel = dynmesh_engine::CancelToken::new();
+    watch_ctrl_c(cancel.clone());
+    let sink = progress::TerminalSink::new();
+    let outcome = dynmesh_engine::run_experiment(&cfg, out.as_deref(), &sink, &cancel);
+    sink.finish();
+    let outcome = outcome?;
+    eprintln!("{}", outcome.exp_dir.display());
+    Ok(if outcome.interrupted {
+        eprintln!("interrupted at t = {:.6} after {} steps; results saved", outcome.time, outcome.steps);
+        ExitCode::from(130)
+    } else if let Some(f) = &outcome.failure {
+        eprintln!("stopped: {f}");
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// `dynmesh reeb …`

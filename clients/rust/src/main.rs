@@ -36,6 +36,9 @@ enum Command {
     Reeb(local::ReebCommand),
     /// Print the lowest Laplace-Beltrami eigenvalues of a mesh as CSV.
     Spectrum(local::SpectrumArgs),
+    /// Virtual lab: run active-surface experiments locally.
+    #[command(subcommand)]
+    Lab(local::LabCommand),
     /// Draw the figures of a result table again.
     #[command(subcommand)]
     Plot(local::PlotCommand),
@@ -99,6 +102,7 @@ fn main() -> ExitCode {
         Command::Reeb(cmd) => local::reeb(&cmd),
         Command::Spectrum(args) => local::spectrum(&args),
         Command::Plot(cmd) => local::plot(&cmd),
+        Command::Lab(cmd) => local::lab(&cmd),
         remote_cmd => match tokio::runtime::Builder::new_multi_thread()
             .enable_all()
             .build()

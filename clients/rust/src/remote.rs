@@ -74,7 +74,7 @@ pub async fn dispatch(addr: &str, cmd: Command) -> anyhow::Result<ExitCode> {
             println!("fetched {} file(s) to {}", files.len(), out.display());
             Ok(ExitCode::SUCCESS)
         }
-        Command::Run(_) | Command::Convert(_) | Command::Reeb(_) | Command::Spectrum(_) | Command::Plot(_) => {
+        Command::Run(_) | Command::Convert(_) | Command::Reeb(_) | Command::Spectrum(_) | Command::Plot(_) | Command::Lab(_) => {
             anyhow::bail!("not a daemon command")
         }
     }

@@ -12,6 +12,8 @@
 mod basic_geometry;
 pub mod config;
 pub mod graph_stage;
+pub mod lab_config;
+pub mod lab_run;
 pub mod pipeline;
 mod preflight;
 pub mod progress;
@@ -25,4 +27,6 @@ pub use config::{BasicGeometryParams, ConfigError, RunConfig, SceneParams};
 pub use pipeline::{EngineError, RunSummary, SceneOutcome, run};
 pub use basic_geometry::{CSV_NAME as BASIC_GEOMETRY_CSV, PLOT_NAME as BASIC_GEOMETRY_PLOT, STAGE as BASIC_GEOMETRY};
 pub use reeb_config::{GeodesicSolverChoice, GraphSimilarityParams, HeatTimeChoice, ReebMethod, ReebParams, VertexChoice};
+pub use lab_config::{ExperimentConfig, MeshSource};
+pub use lab_run::{ExperimentOutcome, LabRunError, run_experiment};
 pub use progress::{CancelToken, CollectingSink, Event, LogLevel, NullSink, Sink};

@@ -52,6 +52,8 @@ pub enum Event {
     Log { level: LogLevel, scene: String, message: String },
     /// A result file was written. `path` is relative to the run's output root.
     Artifact { scene: String, path: PathBuf, kind: String },
+    /// A simulation step finished (virtual lab; at most ~10 per second).
+    SimProgress { scene: String, step: u64, time: f64, total_time: f64, dt: f64, steps_per_second: f64 },
     /// A scene ended; `error` is `None` when it completed.
     SceneFinished { scene: String, error: Option<String>, cancelled: bool },
 }

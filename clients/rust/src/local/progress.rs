@@ -48,7 +48,12 @@ impl Sink for TerminalSink {
             Event::StageStarted { scene, stage, total } => match &self.bars {
                 Some(m) => {
                     let bar = m.add(ProgressBar::new(total));
-                    let style = ProgressStyle::with_template("{prefix:>20} [{bar:30}] {pos}/{len} frames {elapsed_precise} eta {eta}")
+                    let template = if stage == dynmesh_engine::lab_run::LAB_STAGE {
+                        "{prefix:>20} [{bar:30}] {msg} {elapsed_precise} eta {eta}"
+                    } else {
+                        "{prefix:>20} [{bar:30}] {pos}/{len} frames {elapsed_precise} eta {eta}"
+                    };
+                    let style = ProgressStyle::with_template(template)
                         .unwrap_or_else(|_| ProgressStyle::default_bar())
                         .progress_chars("=> ");
                     bar.set_style(style);
@@ -78,6 +83,21 @@ impl Sink for TerminalSink {
                     self.line(format!("{tag}: {message}"));
                 } else {
                     self.line(format!("{tag}: {scene}: {message}"));
+                }
+            }
+            Event::SimProgress { scene, step, time, total_time, dt, steps_per_second } => {
+                let msg = format!("t = {time:.4}/{total_time} step {step} dt {dt:.2e} {steps_per_second:.0} steps/s");
+                match stages.get(&(scene.clone(), dynmesh_engine::lab_run::LAB_STAGE.to_string())) {
+                    Some(bar) => {
+                        bar.set_position(((time / total_time).clamp(0.0, 1.0) * 1000.0) as u64);
+                        bar.set_message(msg);
+                    }
+                    None => {
+                        // Plain output: about one line per second of wall time.
+                        if step % 10 == 0 || time >= total_time {
+                            eprintln!("{scene}: {msg}");
+                        }
+                    }
                 }
             }
             Event::MetricRow { .. } | Event::Artifact { .. } | Event::SceneFinished { .. } => {}

@@ -1,0 +1,13 @@
+# A real, non-manifold camel frame prepared for simulation (repair, ACVD
+# remesh to 2,562 vertices, relaxation, R_eq = 1), held by a passive shell
+# with curvature memory and no surface tension: its shape must not drift.
+exp_name: camel_shell
+mesh: ../Mesh_models/scene1/model_1.obj
+prepare: {target_vertices: 2562, remesh: acvd}
+params: {preset: cell_passive, gamma_0: 0.0}
+# The exact input curvature as the reference (no smoothing): force-free at t = 0.
+config: {curvature_memory_smoothing: 0.0}
+total_time: 1.0
+dt_max: 0.01
+save_every: 20
+save_formats: [vtp]
