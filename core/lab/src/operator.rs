@@ -203,7 +203,7 @@ pub struct VelocitySolver {
 pub const COEFFICIENT_TOLERANCE: f64 = 0.05;
 
 /// Solves between refactorisations of the preconditioner.
-pub const PRECONDITIONER_AGE: usize = 20;
+pub const PRECONDITIONER_AGE: usize = 8;
 
 impl VelocitySolver {
     /// Forgets the factorisations and their symbolic analysis (topology change).

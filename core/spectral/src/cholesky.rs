@@ -388,7 +388,7 @@ impl Cholesky {
             Some(f) => scratch.extend(f.iter().map(|&r| x[r as usize])),
             None => scratch.extend_from_slice(x),
         }
-        substitute_lanes(cp, ri, lv, &mut scratch[..]);
+        faer::traits::pulp::Arch::new().dispatch(LanesSolve { cp, ri, lv, y: &mut scratch[..] });
         match fwd {
             Some(f) => {
                 for (k, &r) in f.iter().enumerate() {
@@ -439,6 +439,24 @@ fn substitute_lanes<const W: usize>(cp: &[u32], ri: &[u32], lv: &[f64], y: &mut 
         for c in 0..W {
             yj[c] = (yj[c] - acc[c]) / d;
         }
+    }
+}
+
+/// [`substitute_lanes`] under the best SIMD instruction set of the machine
+/// (runtime dispatch), for [`Cholesky::solve_lanes`].
+struct LanesSolve<'a, const W: usize> {
+    cp: &'a [u32],
+    ri: &'a [u32],
+    lv: &'a [f64],
+    y: &'a mut [[f64; W]],
+}
+
+impl<const W: usize> faer::traits::pulp::WithSimd for LanesSolve<'_, W> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) {
+        substitute_lanes::<W>(self.cp, self.ri, self.lv, self.y);
     }
 }
 
