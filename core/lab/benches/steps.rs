@@ -1,6 +1,8 @@
 //! Steps per second of the integrator on a cell with `cell_contraction`
 //! (the membrane-code format: vertices, steps/s, seconds per 10⁶
-//! vertex-steps, threads). Run: `cargo bench -p dynmesh-lab --bench steps`.
+//! vertex-steps, threads: the velocity solve runs two conjugate-gradient
+//! runs side by side). Run: `cargo bench -p dynmesh-lab --bench steps`;
+//! `RAYON_NUM_THREADS=1` for one thread.
 
 use std::time::Instant;
 
@@ -40,7 +42,7 @@ fn main() {
             steps,
             steps as f64 / s,
             s / (steps as f64 * n as f64) * 1e6,
-            1
+            rayon::current_num_threads()
         );
     }
 }

@@ -19,7 +19,8 @@
 //! preconditioned with `P` (two one-ring Cholesky solves per iteration,
 //! `𝒜` applied matrix-free as two one-ring products) to a relative residual
 //! of [`CG_TOLERANCE`]: the solution of the spec's system, at a fraction of
-//! the cost of factoring it. One-ring factorisations reuse their symbolic
+//! the cost of factoring it. The x and y components are solved together
+//! (two interleaved columns) beside the z component, on two threads. One-ring factorisations reuse their symbolic
 //! analysis while the topology is unchanged.
 
 use dynmesh_mesh::CsrMatrix;
@@ -33,9 +34,8 @@ pub const CG_TOLERANCE: f64 = 1e-8;
 /// condition number makes ~15 the most ever needed at the tolerance).
 pub const MAX_CG_ITERATIONS: usize = 200;
 
-/// Columns solved together, interleaved row by row (three used).
-pub const LANES: usize = 4;
-type Lanes = [f64; LANES];
+/// Interleaved columns: `x[i][c]` is row `i` of column `c`.
+type Lanes<const W: usize> = [f64; W];
 
 /// `𝒜 = ξM + c₁W + c₂ W M⁻¹ W` on the current geometry, applied matrix-free.
 #[derive(Debug, Clone, Copy)]
@@ -53,14 +53,14 @@ pub struct StiffOperator<'a> {
 }
 
 /// `y = W x` on interleaved columns.
-fn spmv_lanes(w: &CsrMatrix, x: &[Lanes], y: &mut [Lanes]) {
+fn spmv_lanes<const W: usize>(w: &CsrMatrix, x: &[Lanes<W>], y: &mut [Lanes<W>]) {
     let (rp, ci, va) = (w.row_ptr(), w.col_idx(), w.values());
     for (i, yi) in y.iter_mut().enumerate() {
-        let mut acc = [0.0; LANES];
+        let mut acc = [0.0; W];
         for p in rp[i]..rp[i + 1] {
             let v = va[p];
             let xj = &x[ci[p] as usize];
-            for c in 0..LANES {
+            for c in 0..W {
                 acc[c] += v * xj[c];
             }
         }
@@ -87,7 +87,7 @@ impl StiffOperator<'_> {
     }
 
     /// `y = 𝒜 x` on interleaved columns (`t` is scratch).
-    fn apply_lanes(&self, x: &[Lanes], y: &mut [Lanes], t: &mut [Lanes]) {
+    fn apply_lanes<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>], t: &mut [Lanes<W>]) {
         spmv_lanes(self.w, x, t);
         if self.c2 != 0.0 {
             for (ti, m) in t.iter_mut().zip(self.mass) {
@@ -99,14 +99,14 @@ impl StiffOperator<'_> {
             // y = c2·W M⁻¹ W x; t = M⁻¹ W x, so W x = M t.
             for i in 0..y.len() {
                 let m = self.mass[i];
-                for c in 0..LANES {
+                for c in 0..W {
                     y[i][c] = self.xi * m * x[i][c] + self.c1 * m * t[i][c] + self.c2 * y[i][c];
                 }
             }
         } else {
             for i in 0..y.len() {
                 let m = self.mass[i];
-                for c in 0..LANES {
+                for c in 0..W {
                     y[i][c] = self.xi * m * x[i][c] + self.c1 * t[i][c];
                 }
             }
@@ -157,7 +157,7 @@ impl Preconditioner {
     }
 
     /// `z ← P⁻¹ z` on interleaved columns.
-    fn apply(&self, z: &mut [Lanes], scratch: &mut Vec<Lanes>) {
+    fn apply<const W: usize>(&self, z: &mut [Lanes<W>], scratch: &mut Vec<Lanes<W>>) {
         self.sa.solve_lanes(z, scratch);
         if self.mass.is_empty() {
             return;
@@ -188,13 +188,14 @@ pub struct VelocitySolver {
     pre: Option<Preconditioner>,
     pressure_response: Vec<f64>,
     age: usize,
-    scratch: Vec<Lanes>,
-    previous: Vec<Lanes>,
+    /// The last velocity, columns (x, y) and z: the next solve's initial guess.
+    previous: (Vec<Lanes<2>>, Vec<Lanes<1>>),
     /// One-ring factorisations so far.
     pub factorizations: u64,
     /// Solves so far.
     pub solves: u64,
-    /// Conjugate-gradient iterations so far.
+    /// Conjugate-gradient iterations so far (the larger of the two runs of
+    /// each solve).
     pub iterations: u64,
 }
 
@@ -210,7 +211,7 @@ impl VelocitySolver {
     pub fn invalidate(&mut self) {
         self.pre = None;
         self.pressure_response.clear();
-        self.previous.clear();
+        self.previous = (Vec::new(), Vec::new());
     }
 
     /// Solves `𝒜 V = b` for `b` (`n × 3`, column-major) and returns `V` and
@@ -233,27 +234,30 @@ impl VelocitySolver {
         }
         self.age += 1;
         let pre = self.pre.as_ref().ok_or_else(|| LabError::Internal("no preconditioner".into()))?;
-        let interleave = |src: &[f64]| -> Vec<Lanes> {
-            (0..n).map(|i| [src[i], src[n + i], src[2 * n + i], 0.0]).collect()
+        // Two conjugate-gradient runs on the two cores: columns (x, y)
+        // interleaved, and z.
+        let solve3 = |src: &[f64], guess: Option<&(Vec<Lanes<2>>, Vec<Lanes<1>>)>| {
+            let xy: Vec<Lanes<2>> = (0..n).map(|i| [src[i], src[n + i]]).collect();
+            let z: Vec<Lanes<1>> = (0..n).map(|i| [src[2 * n + i]]).collect();
+            let (a, b) = rayon::join(
+                || pcg_lanes(op, pre, &xy, guess.map(|g| g.0.as_slice())),
+                || pcg_lanes(op, pre, &z, guess.map(|g| g.1.as_slice())),
+            );
+            let ((xy, i1), (z, i2)) = (a?, b?);
+            let mut v = vec![0.0; 3 * n];
+            for i in 0..n {
+                v[i] = xy[i][0];
+                v[n + i] = xy[i][1];
+                v[2 * n + i] = z[i][0];
+            }
+            Ok::<_, LabError>((v, (xy, z), i1.max(i2)))
         };
-        let (x, it) = pcg_lanes(op, pre, &interleave(b), Some(&self.previous), &mut self.scratch)?;
+        let (v, lanes, it) = solve3(b, Some(&self.previous))?;
         self.iterations += it as u64;
-        self.previous.clone_from(&x);
-        let mut v = vec![0.0; 3 * n];
-        for (i, xi) in x.iter().enumerate() {
-            for c in 0..3 {
-                v[c * n + i] = xi[c];
-            }
-        }
+        self.previous = lanes;
         if fresh || self.pressure_response.len() != 3 * n {
-            let (xp, it) = pcg_lanes(op, pre, &interleave(mn), None, &mut self.scratch)?;
+            let (vp, _, it) = solve3(mn, None)?;
             self.iterations += it as u64;
-            let mut vp = vec![0.0; 3 * n];
-            for (i, xi) in xp.iter().enumerate() {
-                for c in 0..3 {
-                    vp[c * n + i] = xi[c];
-                }
-            }
             self.pressure_response = vp;
         }
         Ok((v, self.pressure_response.clone()))
@@ -263,50 +267,45 @@ impl VelocitySolver {
 /// Preconditioned conjugate gradients on the interleaved columns (each
 /// column with its own step lengths), from `P⁻¹b`, until every column has
 /// `‖b − 𝒜x‖ ≤ CG_TOLERANCE ‖b‖`. Returns the solution and the iterations.
-fn pcg_lanes(
+fn pcg_lanes<const W: usize>(
     op: &StiffOperator<'_>,
     pre: &Preconditioner,
-    b: &[Lanes],
-    guess: Option<&[Lanes]>,
-    scratch: &mut Vec<Lanes>,
-) -> Result<(Vec<Lanes>, usize), LabError> {
+    b: &[Lanes<W>],
+    guess: Option<&[Lanes<W>]>,
+) -> Result<(Vec<Lanes<W>>, usize), LabError> {
+    let mut scratch = Vec::new();
+    let scratch = &mut scratch;
     let n = b.len();
-    let dots = |x: &[Lanes], y: &[Lanes]| -> Lanes {
-        let mut d = [0.0; LANES];
+    let dots = |x: &[Lanes<W>], y: &[Lanes<W>]| -> Lanes<W> {
+        let mut d = [0.0; W];
         for (a, b) in x.iter().zip(y) {
-            for c in 0..LANES {
+            for c in 0..W {
                 d[c] += a[c] * b[c];
             }
         }
         d
     };
     let bn = dots(b, b).map(f64::sqrt);
-    let mut t = vec![[0.0; LANES]; n];
-    let mut ax = vec![[0.0; LANES]; n];
-    let residual_of = |x: &[Lanes], ax: &mut Vec<Lanes>, t: &mut Vec<Lanes>| -> Vec<Lanes> {
+    let mut t = vec![[0.0; W]; n];
+    let mut ax = vec![[0.0; W]; n];
+    let residual_of = |x: &[Lanes<W>], ax: &mut Vec<Lanes<W>>, t: &mut Vec<Lanes<W>>| -> Vec<Lanes<W>> {
         op.apply_lanes(x, ax, t);
         b.iter().zip(ax.iter()).map(|(b, y)| std::array::from_fn(|c| b[c] - y[c])).collect()
     };
-    // Start from the better of P⁻¹b and the caller's guess (the previous
-    // step's solution), column by column.
-    let mut x = b.to_vec();
-    pre.apply(&mut x, scratch);
-    let mut r = residual_of(&x, &mut ax, &mut t);
-    if let Some(g) = guess.filter(|g| g.len() == n) {
-        let rg = residual_of(g, &mut ax, &mut t);
-        let (nr, ng) = (dots(&r, &r), dots(&rg, &rg));
-        for c in 0..LANES {
-            if ng[c] < nr[c] {
-                for i in 0..n {
-                    x[i][c] = g[i][c];
-                    r[i][c] = rg[i][c];
-                }
-            }
+    // Start from the caller's guess (the previous step's solution) when
+    // there is one, else from P⁻¹b.
+    let (mut x, mut r) = match guess.filter(|g| g.len() == n) {
+        Some(g) => (g.to_vec(), residual_of(g, &mut ax, &mut t)),
+        None => {
+            let mut x = b.to_vec();
+            pre.apply(&mut x, scratch);
+            let r = residual_of(&x, &mut ax, &mut t);
+            (x, r)
         }
-    }
-    let done = |r: &[Lanes]| -> bool {
+    };
+    let done = |r: &[Lanes<W>]| -> bool {
         let rn = dots(r, r);
-        (0..LANES).all(|c| rn[c].sqrt() <= CG_TOLERANCE * bn[c])
+        (0..W).all(|c| rn[c].sqrt() <= CG_TOLERANCE * bn[c])
     };
     if done(&r) {
         return Ok((x, 0));
@@ -315,16 +314,16 @@ fn pcg_lanes(
     pre.apply(&mut z, scratch);
     let mut p = z.clone();
     let mut rz = dots(&r, &z);
-    let mut ap = vec![[0.0; LANES]; n];
+    let mut ap = vec![[0.0; W]; n];
     for it in 1..=MAX_CG_ITERATIONS {
         op.apply_lanes(&p, &mut ap, &mut t);
         let pap = dots(&p, &ap);
-        let alpha: Lanes = std::array::from_fn(|c| if pap[c] > 0.0 { rz[c] / pap[c] } else { 0.0 });
-        if (0..LANES).any(|c| pap[c] < 0.0 || pap[c].is_nan()) {
+        let alpha: Lanes<W> = std::array::from_fn(|c| if pap[c] > 0.0 { rz[c] / pap[c] } else { 0.0 });
+        if (0..W).any(|c| pap[c] < 0.0 || pap[c].is_nan()) {
             return Err(LabError::Solver(format!("the velocity operator is not positive definite (pᵀ𝒜p = {pap:?})")));
         }
         for i in 0..n {
-            for c in 0..LANES {
+            for c in 0..W {
                 x[i][c] += alpha[c] * p[i][c];
                 r[i][c] -= alpha[c] * ap[i][c];
             }
@@ -335,10 +334,10 @@ fn pcg_lanes(
         z.copy_from_slice(&r);
         pre.apply(&mut z, scratch);
         let rz_new = dots(&r, &z);
-        let beta: Lanes = std::array::from_fn(|c| if rz[c] > 0.0 { rz_new[c] / rz[c] } else { 0.0 });
+        let beta: Lanes<W> = std::array::from_fn(|c| if rz[c] > 0.0 { rz_new[c] / rz[c] } else { 0.0 });
         rz = rz_new;
         for i in 0..n {
-            for c in 0..LANES {
+            for c in 0..W {
                 p[i][c] = z[i][c] + beta[c] * p[i][c];
             }
         }
