@@ -326,10 +326,8 @@ impl ExperimentConfig {
             return Err(cx.invalid("total_time", "a positive number", &Value::from(total_time)));
         }
         let dt_max = get("dt_max").map(|v| cx.num("dt_max", v)).transpose()?;
-        if let Some(d) = dt_max {
-            if !(d.is_finite() && d > 0.0) {
-                return Err(cx.invalid("dt_max", "a positive number or null", &Value::from(d)));
-            }
+        if let Some(d) = dt_max.filter(|d| !(d.is_finite() && *d > 0.0)) {
+            return Err(cx.invalid("dt_max", "a positive number or null", &Value::from(d)));
         }
         let save_every = match get("save_every") {
             Some(v) => cx.uint("save_every", v)? as usize,
