@@ -1,5 +1,5 @@
-//! End-to-end tests of the local CLI: `dynmesh run --config` and
-//! `dynmesh convert`, run as the built binary on temporary copies of the
+//! End-to-end tests of the local CLI: `dynmesh run --config`,
+//! `dynmesh convert` and `dynmesh lab run`, run as the built binary on temporary copies of the
 //! bundled camel frames. The binaries are built by `cargo build --bins`
 //! (the test command does it first).
 
@@ -466,4 +466,90 @@ fn precomputed_landmarks_are_read_from_the_results_folder_and_used() {
     let o = dynmesh().args(["run", "--config"]).arg(d.path().join("c.yaml")).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("landmark.npy"), "{}", stderr(&o));
+}
+
+const TINY_EXPERIMENT: &str = "exp_name: tiny\nmesh: {icosphere: {subdivisions: 2}}\nparams: passive_relaxation\ntotal_time: 0.05\ndt_max: 0.01\nsave_formats: [obj, vtp]\n";
+
+/// The `Experiment_*` folders of `root`, sorted.
+fn run_folders(root: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("Experiment_"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn lab_run_writes_the_experiment_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let exp = d.path().join("tiny.yaml");
+    std::fs::write(&exp, TINY_EXPERIMENT).unwrap();
+    let out = d.path().join("lab");
+    let o = dynmesh().args(["lab", "run"]).arg(&exp).arg("--out").arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let runs = run_folders(&out);
+    assert_eq!(runs.len(), 1, "{runs:?}");
+    assert!(runs[0].file_name().unwrap().to_string_lossy().starts_with("Experiment_001_"));
+    let exp_dir = runs[0].join("tiny");
+    // the last line names the experiment folder
+    assert_eq!(stderr(&o).lines().last().unwrap(), exp_dir.display().to_string());
+    // frame 0 and one per step (save_every 1, 5 steps of dt_max)
+    for k in 0..6 {
+        for ext in ["obj", "vtp"] {
+            assert!(exp_dir.join(format!("frame_{k:04}.{ext}")).is_file(), "frame {k} {ext}");
+        }
+        assert!(exp_dir.join(format!("frame_{k:04}_fields.npz")).is_file(), "side-car {k}");
+    }
+    assert!(!exp_dir.join("frame_0006.obj").exists());
+    assert_eq!(obj_vertices(&exp_dir.join("frame_0005.obj")), 162);
+    let metrics = read_csv(&exp_dir.join("metrics.csv"));
+    assert_eq!(metrics.len(), 7);
+    assert_eq!(metrics[0][..5], ["Time", "Step", "dt", "Area", "Volume"]);
+    assert_eq!(metrics[6][0].parse::<f64>().unwrap(), 0.05);
+    let params = std::fs::read_to_string(exp_dir.join("params.json")).unwrap();
+    assert!(params.contains("\"interrupted_by_user\": false"), "{params}");
+    assert!(params.contains("\"status\": \"completed\""), "{params}");
+    for log in [runs[0].join("log_output.txt"), exp_dir.join("log_output.txt")] {
+        let text = std::fs::read_to_string(&log).unwrap();
+        assert!(text.contains("completed: 5 steps"), "{}: {text}", log.display());
+    }
+    // a second run gets the next number; without --out the file's
+    // output_root (default Results/Virtual_lab) is relative to the working directory
+    let o = dynmesh().args(["lab", "run"]).arg(&exp).arg("--out").arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let runs = run_folders(&out);
+    assert_eq!(runs.len(), 2);
+    assert!(runs[1].file_name().unwrap().to_string_lossy().starts_with("Experiment_002_"));
+    let o = dynmesh().args(["lab", "run", "tiny.yaml"]).current_dir(d.path()).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(run_folders(&d.path().join("Results/Virtual_lab")).len(), 1);
+}
+
+#[test]
+fn lab_run_of_a_bad_experiment_names_the_file_and_the_key_and_writes_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("lab");
+    for (yaml, needle) in [
+        ("mesh: {icosphere: {subdivisions: 2}}\ntotal_time: soon\n", "total_time"),
+        ("mesh: {icosphere: {subdivisions: 2}}\nsave_formats: [gif]\n", "save_formats"),
+        ("mesh: {icosphere: {subdivisions: 2}}\nwobble: 1\n", "wobble"),
+        ("mesh: {icosphere: {subdivisions: 2}}\nc0: {gaussian_cap: {width: wide}}\n", "c0.gaussian_cap.width"),
+        ("total_time: 1\n", "mesh"),
+        ("mesh: {icosphere: {subdivisions: 2}}\nparams: no_such_preset\n", "no_such_preset"),
+        ("mesh: missing.obj\n", "missing.obj"),
+    ] {
+        let exp = d.path().join("bad.yaml");
+        std::fs::write(&exp, yaml).unwrap();
+        let o = dynmesh().args(["lab", "run"]).arg(&exp).arg("--out").arg(&out).output().unwrap();
+        assert_eq!(o.status.code(), Some(1), "{yaml}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.contains("bad.yaml") && err.contains(needle), "{needle}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!out.exists(), "{yaml}: a bad experiment must not create the output folder");
+    }
+    let o = dynmesh().args(["lab", "run"]).arg(d.path().join("nowhere.yaml")).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("nowhere.yaml"), "{}", stderr(&o));
 }

@@ -520,6 +520,125 @@ async fn cli_submit_watch_fetch_ls() {
     d.stop().await;
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn cli_lab_submit_watch_get_fetch_of_an_experiment() {
+    let bin = dynmesh_bin();
+    let root = tempfile::tempdir().unwrap();
+    let exp = root.path().join("tiny.yaml");
+    std::fs::write(
+        &exp,
+        "exp_name: tiny\nmesh: {icosphere: {subdivisions: 2}}\nparams: passive_relaxation\n\
+         total_time: 0.05\ndt_max: 0.01\n",
+    )
+    .unwrap();
+    let data = tempfile::tempdir().unwrap();
+    let d = TestDaemon::start(data.path(), root.path()).await;
+    let addr = d.addr.clone();
+    let run = move |args: Vec<String>| {
+        let bin = bin.clone();
+        let addr = addr.clone();
+        tokio::task::spawn_blocking(move || {
+            std::process::Command::new(&bin)
+                .arg("--addr")
+                .arg(&addr)
+                .args(&args)
+                .output()
+                .unwrap()
+        })
+    };
+    let out_root = root.path().join("lab");
+    let out = run(vec![
+        "lab".into(),
+        "submit".into(),
+        exp.display().to_string(),
+        "--out".into(),
+        out_root.display().to_string(),
+        "--label".into(),
+        "cli experiment".into(),
+    ])
+    .await
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let id = stdout.lines().last().unwrap().trim().to_owned();
+    assert_eq!(id.len(), 36, "{stdout}");
+
+    let out = run(vec!["watch".into(), id.clone()]).await.unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("COMPLETED"), "{text}");
+    assert!(
+        text.contains("progress tiny Virtual_lab 1000/1000"),
+        "{text}"
+    );
+    assert!(text.contains("row tiny metrics #5 frame_0005"), "{text}");
+    assert!(text.contains("artifact tiny/frame_0005.obj"), "{text}");
+
+    let out = run(vec!["get".into(), id.clone()]).await.unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(text.contains("kind:     experiment"), "{text}");
+    assert!(text.contains("label:    cli experiment"), "{text}");
+
+    let dest = root.path().join("fetched");
+    let out = run(vec![
+        "fetch".into(),
+        id.clone(),
+        "--out".into(),
+        dest.display().to_string(),
+    ])
+    .await
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = d.client().await.get(&id).await.unwrap();
+    assert!(
+        Path::new(&s.out_dir).starts_with(&out_root),
+        "{}",
+        s.out_dir
+    );
+    assert!(s.artifacts.iter().any(|a| a.path == "tiny/metrics.csv"));
+    for a in &s.artifacts {
+        assert_eq!(
+            std::fs::read(dest.join(&a.path)).unwrap(),
+            std::fs::read(Path::new(&s.out_dir).join(&a.path)).unwrap()
+        );
+    }
+
+    // a bad experiment file: INVALID_ARGUMENT naming the file and the key
+    let bad = root.path().join("bad.yaml");
+    std::fs::write(
+        &bad,
+        "mesh: {icosphere: {subdivisions: 2}}\ntotal_time: soon\n",
+    )
+    .unwrap();
+    let out = run(vec![
+        "lab".into(),
+        "submit".into(),
+        bad.display().to_string(),
+    ])
+    .await
+    .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("INVALID_ARGUMENT") && err.contains("bad.yaml") && err.contains("total_time"),
+        "{err}"
+    );
+    d.stop().await;
+}
+
 /// `target/<profile>/<name>` of package `pkg`, built first.
 fn built_bin(pkg: &str, name: &str) -> PathBuf {
     let exe = std::env::current_exe().unwrap();

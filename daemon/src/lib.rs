@@ -1,7 +1,8 @@
 //! # dynmeshd
 //!
 //! The dynmesh daemon: the `dynmesh.v1.Sessions` gRPC service over the
-//! analysis engine, sessions and their event logs persisted in redb, plus
+//! analysis engine (analyses and virtual-lab experiments), sessions and
+//! their event logs persisted in redb, plus
 //! `grpc.health.v1` and server reflection (v1 and v1alpha).
 //!
 //! ```no_run
@@ -31,7 +32,7 @@ use tokio_stream::wrappers::TcpListenerStream;
 
 pub use manager::{Manager, ManagerConfig, ManagerError};
 pub use paths::AllowedRoots;
-pub use runner::{AnalysisRunner, EngineRunner};
+pub use runner::{AnalysisRunner, EngineRunner, PreparedExperiment};
 pub use service::SessionsService;
 
 /// A failure to start or run the daemon.

@@ -11,14 +11,16 @@ use std::time::{Duration, Instant};
 
 use dynmesh_engine::{CancelToken, Event, Sink};
 use dynmesh_proto::v1::{
-    Artifact, CreateAnalysisRequest, LogLine, MetricRow, Progress, SceneStatus, Session,
-    SessionEvent, SessionKind, SessionState, StateChanged, create_analysis_request,
-    session_event::Payload,
+    Artifact, CreateAnalysisRequest, CreateExperimentRequest, LogLine, MetricRow, Progress,
+    SceneStatus, Session, SessionEvent, SessionKind, SessionState, StateChanged,
+    create_analysis_request, create_experiment_request, session_event::Payload,
 };
 use tokio::sync::{Semaphore, broadcast, watch};
 
 use crate::paths::{self, AllowedRoots, PathError};
-use crate::runner::{AnalysisRunner, ConfigProblem, ConfigSource, PreparedAnalysis, RunReport};
+use crate::runner::{
+    AnalysisRunner, ConfigProblem, ConfigSource, PreparedAnalysis, PreparedExperiment, RunReport,
+};
 use crate::store::{Store, StoreError, StoreWriter, now_ms};
 
 /// Capacity of each live session's broadcast channel; a watcher that falls
@@ -259,7 +261,11 @@ fn map_engine_event(st: &mut LiveState, out_root: &Path, ev: Event) -> Vec<Paylo
         } => {
             // Simulation time as per-mille of the duration.
             let total = 1000u64;
-            let done = if total_time > 0.0 { ((time / total_time).clamp(0.0, 1.0) * 1000.0).round() as u64 } else { 0 };
+            let done = if total_time > 0.0 {
+                ((time / total_time).clamp(0.0, 1.0) * 1000.0).round() as u64
+            } else {
+                0
+            };
             let sc = scene_mut(&mut st.session, &scene);
             sc.frames_done = done;
             sc.frames_total = total;
@@ -345,15 +351,49 @@ fn map_engine_event(st: &mut LiveState, out_root: &Path, ev: Event) -> Vec<Paylo
 struct SessionSink {
     live: Arc<Live>,
     writer: StoreWriter,
-    out_root: PathBuf,
+    /// What artifact paths are relative to (an experiment's run folder once
+    /// it exists).
+    out_root: Mutex<PathBuf>,
+}
+
+impl SessionSink {
+    /// An experiment created its run folder: from now on it is the
+    /// session's output directory (artifact paths are relative to it).
+    fn set_run_dir(&self, dir: &Path) {
+        *lock(&self.out_root) = dir.to_path_buf();
+        self.live.apply(&self.writer, |st| {
+            st.session.out_dir = dir.display().to_string();
+            let scene = st
+                .session
+                .scenes
+                .first()
+                .map(|s| s.scene.clone())
+                .unwrap_or_default();
+            vec![log_payload(
+                "info",
+                &scene,
+                format!("run folder {}", dir.display()),
+            )]
+        });
+    }
 }
 
 impl Sink for SessionSink {
     fn emit(&self, event: Event) {
-        self.live.apply(&self.writer, |st| {
-            map_engine_event(st, &self.out_root, event)
-        });
+        let out_root = lock(&self.out_root).clone();
+        self.live
+            .apply(&self.writer, |st| map_engine_event(st, &out_root, event));
     }
+}
+
+/// What a session runs.
+enum Job {
+    Analysis(Arc<dyn PreparedAnalysis>),
+    Experiment {
+        job: Arc<dyn PreparedExperiment>,
+        /// Root of the run folders (absolute, checked).
+        output_root: PathBuf,
+    },
 }
 
 /// What a Watch starts from: the replayed events, and a live receiver when
@@ -538,24 +578,180 @@ impl Manager {
         };
         job.set_out_root(out_root.clone());
 
-        let id = uuid::Uuid::new_v4().to_string();
-        let now = creation_time_ms();
         let mut session = Session {
-            id: id.clone(),
             label: if req.label.trim().is_empty() {
                 default_label
             } else {
                 req.label.trim().to_owned()
             },
-            request_id: request_id.clone(),
-            created_unix_ms: now,
-            updated_unix_ms: now,
             out_dir: out_root.display().to_string(),
             config_yaml: job.config_yaml(),
             ..Default::default()
         };
         session.set_kind(SessionKind::Analysis);
+        let job: Arc<dyn PreparedAnalysis> = Arc::from(job);
+        Ok(self.start(session, request_id, Job::Analysis(job)))
+    }
+
+    /// Creates a virtual-lab experiment session and starts it (it waits
+    /// QUEUED for a slot, on the same queue as analyses). The experiment
+    /// file is parsed and checked here: a bad one is an INVALID_ARGUMENT
+    /// naming the file and the key, and no session is created.
+    pub async fn create_experiment(
+        self: &Arc<Self>,
+        req: CreateExperimentRequest,
+    ) -> Result<Session, ManagerError> {
+        if self.shutting_down.load(Ordering::SeqCst) {
+            return Err(ManagerError::Unavailable(
+                "dynmeshd is shutting down".into(),
+            ));
+        }
+        let _guard = self.create_lock.lock().await;
+        let request_id = req.request_id.trim().to_owned();
+        if !request_id.is_empty() {
+            let existing = lock(&self.request_ids).get(&request_id).cloned();
+            if let Some(id) = existing {
+                return self.get(&id);
+            }
+        }
+
+        enum Src {
+            File(PathBuf),
+            Yaml(String, PathBuf),
+        }
+        let (src, base, source_name) = match req.experiment {
+            None => {
+                return Err(invalid(
+                    "experiment",
+                    "set experiment_path or experiment_yaml",
+                ));
+            }
+            Some(create_experiment_request::Experiment::ExperimentPath(p)) => {
+                if p.trim().is_empty() {
+                    return Err(invalid("experiment_path", "is empty"));
+                }
+                let p = PathBuf::from(p);
+                let canon = self.roots.check_existing("experiment_path", &p)?;
+                if !canon.is_file() {
+                    return Err(invalid(
+                        "experiment_path",
+                        format!("{} is not a file", p.display()),
+                    ));
+                }
+                let base = canon
+                    .parent()
+                    .map(Path::to_path_buf)
+                    .unwrap_or_else(|| PathBuf::from("/"));
+                let name = canon.display().to_string();
+                (Src::File(canon), base, name)
+            }
+            Some(create_experiment_request::Experiment::ExperimentYaml(text)) => {
+                let base = if req.base_dir.trim().is_empty() {
+                    self.roots.roots().first().cloned().ok_or_else(|| {
+                        invalid("base_dir", "required: the daemon has no allowed root")
+                    })?
+                } else {
+                    let b = PathBuf::from(req.base_dir.trim());
+                    let canon = self.roots.check_existing("base_dir", &b)?;
+                    if !canon.is_dir() {
+                        return Err(invalid(
+                            "base_dir",
+                            format!("{} is not a folder", b.display()),
+                        ));
+                    }
+                    canon
+                };
+                (
+                    Src::Yaml(text, base.clone()),
+                    base,
+                    "experiment_yaml".to_owned(),
+                )
+            }
+        };
+
+        let runner = self.runner.clone();
+        let loaded = tokio::task::spawn_blocking(move || match &src {
+            Src::File(p) => runner.load_experiment(ConfigSource::File(p)),
+            Src::Yaml(t, b) => runner.load_experiment(ConfigSource::Yaml {
+                text: t,
+                base_dir: b,
+            }),
+        })
+        .await
+        .map_err(|e| ManagerError::Internal(format!("experiment loader failed: {e}")))?;
+        let job = loaded.map_err(|e| ManagerError::InvalidArgument {
+            field: e.field.unwrap_or_else(|| "experiment".into()),
+            message: e.message,
+        })?;
+
+        // a key of the file that names a path: "<file>: <key>: <problem>"
+        let file_invalid = |field: &str, message: String| ManagerError::InvalidArgument {
+            message: format!("{source_name}: {field}: {message}"),
+            field: field.to_owned(),
+        };
+        if let Some(mesh) = job.mesh_file() {
+            let canon = self
+                .roots
+                .check_existing("mesh", &mesh)
+                .map_err(|e| file_invalid("mesh", format!("the mesh file {}", e.message)))?;
+            if !canon.is_file() {
+                return Err(file_invalid(
+                    "mesh",
+                    format!("the mesh file {} is not a file", mesh.display()),
+                ));
+            }
+        }
+        let out_root = if req.out_dir.trim().is_empty() {
+            let o = job.output_root();
+            let o = if o.is_absolute() { o } else { base.join(o) };
+            self.roots.check("output_root", &o).map_err(|e| {
+                file_invalid("output_root", format!("the output folder {}", e.message))
+            })?
+        } else {
+            let o = PathBuf::from(req.out_dir.trim());
+            let o = if o.is_absolute() { o } else { base.join(o) };
+            self.roots.check("out_dir", &o)?
+        };
+
+        let exp_name = job.exp_name();
+        let mut session = Session {
+            label: if req.label.trim().is_empty() {
+                exp_name.clone()
+            } else {
+                req.label.trim().to_owned()
+            },
+            out_dir: out_root.display().to_string(),
+            config_yaml: job.yaml(),
+            scenes: vec![SceneStatus {
+                scene: exp_name,
+                status: "pending".into(),
+                ..Default::default()
+            }],
+            ..Default::default()
+        };
+        session.set_kind(SessionKind::Experiment);
+        let job: Arc<dyn PreparedExperiment> = Arc::from(job);
+        Ok(self.start(
+            session,
+            request_id,
+            Job::Experiment {
+                job,
+                output_root: out_root,
+            },
+        ))
+    }
+
+    /// Gives `session` an id, records it QUEUED and spawns its run.
+    fn start(self: &Arc<Self>, mut session: Session, request_id: String, job: Job) -> Session {
+        let id = uuid::Uuid::new_v4().to_string();
+        let now = creation_time_ms();
+        session.id = id.clone();
+        session.request_id = request_id.clone();
+        session.created_unix_ms = now;
+        session.updated_unix_ms = now;
         session.set_state(SessionState::Queued);
+        let out_root = PathBuf::from(&session.out_dir);
+        let kind = session.kind();
 
         let (tx, _) = broadcast::channel(BROADCAST_CAPACITY);
         let (done, _) = watch::channel(false);
@@ -577,22 +773,18 @@ impl Manager {
         if !request_id.is_empty() {
             lock(&self.request_ids).insert(request_id, id.clone());
         }
-        tracing::info!(session = %id, out_root = %out_root.display(), "analysis session created");
+        tracing::info!(session = %id, kind = ?kind, out_root = %out_root.display(), "session created");
 
+        // the answer is the session as created (QUEUED), whatever the run
+        // does in the meantime
+        let created = live.snapshot();
         let me = self.clone();
-        let job: Arc<dyn PreparedAnalysis> = Arc::from(job);
-        let l2 = live.clone();
-        tokio::spawn(async move { me.drive(l2, job, out_root).await });
-        Ok(live.snapshot())
+        tokio::spawn(async move { me.drive(live, job, out_root).await });
+        created
     }
 
     /// Runs one session to its end.
-    async fn drive(
-        self: Arc<Self>,
-        live: Arc<Live>,
-        job: Arc<dyn PreparedAnalysis>,
-        out_root: PathBuf,
-    ) {
+    async fn drive(self: Arc<Self>, live: Arc<Live>, job: Job, out_root: PathBuf) {
         let permit = self.permits.clone().acquire_owned().await;
         let id = live.snapshot().id;
         let (state, message, report) = if permit.is_err() || live.cancel.is_cancelled() {
@@ -618,11 +810,17 @@ impl Manager {
             let sink = SessionSink {
                 live: live.clone(),
                 writer: self.writer.clone(),
-                out_root,
+                out_root: Mutex::new(out_root),
             };
             let cancel = live.cancel.clone();
-            let j = job.clone();
-            let res = tokio::task::spawn_blocking(move || j.run(&sink, &cancel)).await;
+            let res = tokio::task::spawn_blocking(move || match &job {
+                Job::Analysis(j) => j.run(&sink, &cancel),
+                Job::Experiment { job, output_root } => {
+                    let mut on_run_dir = |dir: &Path| sink.set_run_dir(dir);
+                    job.run(output_root, &sink, &cancel, &mut on_run_dir)
+                }
+            })
+            .await;
             drop(permit);
             let interrupted = live.interrupt.load(Ordering::SeqCst);
             let cancelled = live.cancel.is_cancelled();

@@ -4,8 +4,9 @@ use std::sync::Arc;
 
 use dynmesh_proto::v1::sessions_server::Sessions;
 use dynmesh_proto::v1::{
-    ArtifactChunk, CancelRequest, CreateAnalysisRequest, FetchArtifactRequest, GetSessionRequest,
-    ListSessionsRequest, ListSessionsResponse, Session, SessionEvent, WatchRequest,
+    ArtifactChunk, CancelRequest, CreateAnalysisRequest, CreateExperimentRequest,
+    FetchArtifactRequest, GetSessionRequest, ListSessionsRequest, ListSessionsResponse, Session,
+    SessionEvent, WatchRequest,
 };
 use tokio::io::AsyncReadExt;
 use tokio::sync::{broadcast, mpsc};
@@ -43,6 +44,14 @@ impl Sessions for SessionsService {
         request: Request<CreateAnalysisRequest>,
     ) -> Result<Response<Session>, Status> {
         let s = self.manager.create_analysis(request.into_inner()).await?;
+        Ok(Response::new(s))
+    }
+
+    async fn create_experiment(
+        &self,
+        request: Request<CreateExperimentRequest>,
+    ) -> Result<Response<Session>, Status> {
+        let s = self.manager.create_experiment(request.into_inner()).await?;
         Ok(Response::new(s))
     }
 

@@ -281,6 +281,46 @@ class Client:
         )
         return Session(self, self._unary("CreateAnalysis", req))
 
+    def create_experiment(
+        self,
+        path: Optional[PathLike] = None,
+        yaml: Union[str, Mapping[str, Any], None] = None,
+        out_dir: Optional[PathLike] = None,
+        base_dir: Optional[PathLike] = None,
+        label: Optional[str] = None,
+        request_id: Optional[str] = None,
+    ) -> "Session":
+        """Starts a virtual-lab experiment session (the experiment file of
+        ``dynmesh lab run``), on the daemon's queue with the analyses.
+
+        Give exactly one of ``path`` (an experiment YAML file on the daemon's
+        machine, sent as an absolute path; a relative ``mesh`` or
+        ``output_root`` in it resolves against its folder) or ``yaml`` (the
+        text, or a dict written as YAML; relative paths resolve against
+        ``base_dir``, default: the daemon's first allowed root). ``out_dir``
+        is the root of the run folders (default: the file's ``output_root``,
+        ``Results/Virtual_lab``). The daemon parses the experiment first: a
+        bad one raises ``DynmeshError`` INVALID_ARGUMENT naming the file and
+        the key. Returns at once; the run writes
+        ``<out_dir>/Experiment_<NNN>_<timestamp>/<exp_name>/`` and
+        ``Session.experiment_dir`` is that folder once it has started.
+        """
+        if (path is None) == (yaml is None):
+            raise TypeError("create_experiment: give exactly one of path= or yaml=")
+        fields: dict[str, Any] = {
+            "out_dir": _abs(out_dir) if out_dir is not None else "",
+            "label": label or "",
+            "request_id": request_id or "",
+        }
+        if path is not None:
+            fields["experiment_path"] = _abs(path)
+        else:
+            text = yaml if isinstance(yaml, str) else _yaml.dump(_plain(dict(yaml)))
+            fields["experiment_yaml"] = text
+            fields["base_dir"] = _abs(base_dir) if base_dir is not None else ""
+        req = pb.CreateExperimentRequest(**fields)
+        return Session(self, self._unary("CreateExperiment", req))
+
     def sessions(self) -> list["Session"]:
         """All sessions of the daemon, newest first."""
         resp = self._unary("List", pb.ListSessionsRequest())
@@ -323,8 +363,58 @@ class Session:
 
     @property
     def out_dir(self) -> str:
-        """Absolute output root on the daemon's machine."""
+        """Absolute output root on the daemon's machine (for an experiment
+        that has started: its run folder ``Experiment_<NNN>_<timestamp>``)."""
         return self._info.out_dir
+
+    @property
+    def kind(self) -> str:
+        """``'analysis'`` or ``'experiment'``."""
+        name = pb.SessionKind.Name(self._info.kind) if self._info.kind in pb.SessionKind.values() else ""
+        return name.removeprefix("SESSION_KIND_").lower() or "unspecified"
+
+    @property
+    def experiment_dir(self) -> Optional[Path]:
+        """For an experiment session that has started, the folder of its
+        results on the daemon's machine (``<run folder>/<exp_name>``; read it
+        with ``dynmesh.lab.load_trajectory`` when the daemon shares this
+        filesystem, else use ``trajectory()``). None otherwise; call
+        ``refresh()`` (or ``wait()``) first."""
+        if self.kind != "experiment" or not self._info.scenes:
+            return None
+        run_dir = Path(self._info.out_dir)
+        if not run_dir.name.startswith("Experiment_"):
+            return None  # still queued
+        return run_dir / self._info.scenes[0].scene
+
+    def trajectory(self, fmt: Optional[str] = None, dest: Optional[PathLike] = None) -> list[dict[str, Any]]:
+        """The frames of an experiment session, downloaded through the daemon
+        (``fetch_all`` of its frames, side-cars and ``metrics.csv`` into
+        ``dest`` or a temporary folder) and read with
+        ``dynmesh.lab.load_trajectory(…, fmt)``."""
+        from .lab import load_trajectory
+
+        if self.kind != "experiment":
+            raise DynmeshError("FAILED_PRECONDITION", f"session {self.id} is not an experiment")
+        wanted = re.compile(r"(^|/)(frame_\d+(\.(obj|vtp)|_fields\.npz)|metrics\.csv)$", re.IGNORECASE)
+
+        def load(root: Path) -> list[dict[str, Any]]:
+            exp_dirs = set()
+            for rel in self.artifacts():
+                parts = [p for p in rel.split("/") if p not in ("", ".")]
+                if not parts or ".." in parts or rel.startswith("/") or not wanted.search(rel):
+                    continue
+                target = root.joinpath(*parts)
+                _write_atomic(target, self.fetch_bytes(rel))
+                exp_dirs.add(target.parent)
+            if len(exp_dirs) != 1:
+                raise DynmeshError("NOT_FOUND", f"session {self.id}: no frames among its artifacts")
+            return load_trajectory(exp_dirs.pop(), fmt)
+
+        if dest is not None:
+            return load(Path(dest))
+        with tempfile.TemporaryDirectory(prefix="dynmesh-") as tmp:
+            return load(Path(tmp))
 
     def info(self, refresh: bool = False) -> pb.Session:
         """The ``dynmesh.v1.Session`` message."""

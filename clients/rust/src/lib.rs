@@ -1,7 +1,8 @@
 //! # dynmesh-client
 //!
-//! A typed async client for `dynmeshd` (the `dynmesh.v1.Sessions` service),
-//! and the `dynmesh` CLI (`src/main.rs`).
+//! A typed async client for `dynmeshd` (the `dynmesh.v1.Sessions` service:
+//! analyses and virtual-lab experiments), and the `dynmesh` CLI
+//! (`src/main.rs`).
 //!
 //! ```no_run
 //! # async fn f() -> Result<(), dynmesh_client::ClientError> {
@@ -20,9 +21,9 @@ use std::task::{Context, Poll};
 pub use dynmesh_proto::v1;
 use dynmesh_proto::v1::sessions_client::SessionsClient;
 use dynmesh_proto::v1::{
-    CancelRequest, CreateAnalysisRequest, FetchArtifactRequest, GetSessionRequest,
-    ListSessionsRequest, Session, SessionEvent, SessionState, WatchRequest,
-    create_analysis_request, session_event,
+    CancelRequest, CreateAnalysisRequest, CreateExperimentRequest, FetchArtifactRequest,
+    GetSessionRequest, ListSessionsRequest, Session, SessionEvent, SessionState, WatchRequest,
+    create_analysis_request, create_experiment_request, session_event,
 };
 use tokio::io::AsyncWriteExt;
 use tokio_stream::Stream;
@@ -85,6 +86,17 @@ pub struct CreateOptions {
     /// The per-scene form of the config (the spec's `--batch`).
     pub batch: bool,
     /// Output root on the daemon's machine; `None` is the spec's default.
+    pub out_dir: Option<PathBuf>,
+    pub label: Option<String>,
+    /// Makes creation idempotent.
+    pub request_id: Option<String>,
+}
+
+/// Options of a create-experiment call.
+#[derive(Debug, Clone, Default)]
+pub struct ExperimentOptions {
+    /// Root of the run folders on the daemon's machine; `None` is the
+    /// file's `output_root` (default `Results/Virtual_lab` beside the file).
     pub out_dir: Option<PathBuf>,
     pub label: Option<String>,
     /// Makes creation idempotent.
@@ -215,6 +227,69 @@ impl DynmeshClient {
             base_dir.as_ref().display().to_string(),
         );
         Ok(self.inner.clone().create_analysis(req).await?.into_inner())
+    }
+
+    fn experiment_request(
+        opts: &ExperimentOptions,
+        experiment: create_experiment_request::Experiment,
+        base_dir: String,
+    ) -> CreateExperimentRequest {
+        CreateExperimentRequest {
+            request_id: opts.request_id.clone().unwrap_or_default(),
+            experiment: Some(experiment),
+            base_dir,
+            out_dir: opts
+                .out_dir
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+            label: opts.label.clone().unwrap_or_default(),
+        }
+    }
+
+    /// Creates a virtual-lab experiment session from an experiment file on
+    /// the daemon's machine (the file of `dynmesh lab run`).
+    pub async fn create_experiment_from_path(
+        &self,
+        experiment_path: impl AsRef<Path>,
+        opts: &ExperimentOptions,
+    ) -> Result<Session, ClientError> {
+        let p = experiment_path.as_ref().display().to_string();
+        let req = Self::experiment_request(
+            opts,
+            create_experiment_request::Experiment::ExperimentPath(p),
+            String::new(),
+        );
+        Ok(self
+            .inner
+            .clone()
+            .create_experiment(req)
+            .await?
+            .into_inner())
+    }
+
+    /// Creates an experiment session from YAML text; relative paths resolve
+    /// against `base_dir` (on the daemon's machine; `None`: the daemon's first
+    /// allowed root).
+    pub async fn create_experiment_from_yaml(
+        &self,
+        yaml: impl Into<String>,
+        base_dir: Option<&Path>,
+        opts: &ExperimentOptions,
+    ) -> Result<Session, ClientError> {
+        let req = Self::experiment_request(
+            opts,
+            create_experiment_request::Experiment::ExperimentYaml(yaml.into()),
+            base_dir
+                .map(|b| b.display().to_string())
+                .unwrap_or_default(),
+        );
+        Ok(self
+            .inner
+            .clone()
+            .create_experiment(req)
+            .await?
+            .into_inner())
     }
 
     pub async fn get(&self, id: &str) -> Result<Session, ClientError> {

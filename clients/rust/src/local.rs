@@ -1,6 +1,6 @@
 //! Local commands that run the embedded engine without a daemon:
-//! `dynmesh run` (the spec's `run_pynamic --config`) and `dynmesh convert`
-//! (the spec's `mat_file_converter`).
+//! `dynmesh run` (the spec's `run_pynamic --config`), `dynmesh convert`
+//! (the spec's `mat_file_converter`) and `dynmesh lab run`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -108,19 +108,50 @@ pub enum LabCommand {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Submit an experiment to dynmeshd: it runs as a daemon session on the
+    /// daemon's queue (follow it with `dynmesh watch ID`, stop it with
+    /// `dynmesh cancel ID`). Prints the session id on the last line.
+    Submit {
+        /// The experiment file (its absolute path is sent; the daemon must see the same filesystem).
+        experiment: PathBuf,
+        /// Root of the run folders on the daemon's machine (default: the
+        /// file's `output_root`, relative to the file's folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// A label for humans.
+        #[arg(long)]
+        label: Option<String>,
+        /// Makes the submission idempotent.
+        #[arg(long)]
+        request_id: Option<String>,
+    },
+}
+
+impl LabCommand {
+    /// True for the subcommands that talk to dynmeshd.
+    pub fn needs_daemon(&self) -> bool {
+        matches!(self, LabCommand::Submit { .. })
+    }
 }
 
 /// Runs `dynmesh lab …`: exit 0 completed, 1 when the integration stopped
 /// with a diagnostic, 130 when interrupted.
 pub fn lab(cmd: &LabCommand) -> anyhow::Result<ExitCode> {
-    let LabCommand::Run { experiment, out } = cmd;
+    let LabCommand::Run { experiment, out } = cmd else {
+        anyhow::bail!("`dynmesh lab submit` is a daemon command");
+    };
     let cfg = dynmesh_engine::ExperimentConfig::from_file(experiment)?;
     let cancel = dynmesh_engine::CancelToken::new();
     watch_ctrl_c(cancel.clone());
     let sink = progress::TerminalSink::new();
     let outcome = dynmesh_engine::run_experiment(&cfg, out.as_deref(), &sink, &cancel);
     sink.finish();
-    let outcome = outcome?;
+    let outcome = match outcome {
+        Ok(o) => o,
+        // a config error names the file and the key already
+        Err(e @ dynmesh_engine::LabRunError::Config(_)) => return Err(e.into()),
+        Err(e) => anyhow::bail!("{}: {e}", experiment.display()),
+    };
     eprintln!("{}", outcome.exp_dir.display());
     Ok(if outcome.interrupted {
         eprintln!("interrupted at t = {:.6} after {} steps; results saved", outcome.time, outcome.steps);

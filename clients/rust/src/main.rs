@@ -1,5 +1,6 @@
-//! The `dynmesh` command line: local runs (`run`, `convert`) and a client of
-//! `dynmeshd` (`submit`, `watch`, `cancel`, `ls`, `fetch`).
+//! The `dynmesh` command line: local runs (`run`, `convert`, `lab run`) and a
+//! client of `dynmeshd` (`submit`, `lab submit`, `watch`, `cancel`, `ls`,
+//! `fetch`).
 
 mod local;
 mod remote;
@@ -36,7 +37,7 @@ enum Command {
     Reeb(local::ReebCommand),
     /// Print the lowest Laplace-Beltrami eigenvalues of a mesh as CSV.
     Spectrum(local::SpectrumArgs),
-    /// Virtual lab: run active-surface experiments locally.
+    /// Virtual lab: run active-surface experiments locally, or submit them to dynmeshd.
     #[command(subcommand)]
     Lab(local::LabCommand),
     /// Draw the figures of a result table again.
@@ -102,7 +103,7 @@ fn main() -> ExitCode {
         Command::Reeb(cmd) => local::reeb(&cmd),
         Command::Spectrum(args) => local::spectrum(&args),
         Command::Plot(cmd) => local::plot(&cmd),
-        Command::Lab(cmd) => local::lab(&cmd),
+        Command::Lab(cmd) if !cmd.needs_daemon() => local::lab(&cmd),
         remote_cmd => match tokio::runtime::Builder::new_multi_thread()
             .enable_all()
             .build()

@@ -6,11 +6,12 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use anyhow::Context;
-use dynmesh_client::v1::{Session, SessionEvent, SessionState, session_event::Payload};
-use dynmesh_client::{ClientError, CreateOptions, DynmeshClient, final_state};
+use dynmesh_client::v1::{Session, SessionEvent, SessionKind, SessionState, session_event::Payload};
+use dynmesh_client::{ClientError, CreateOptions, DynmeshClient, ExperimentOptions, final_state};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 use crate::Command;
+use crate::local::LabCommand;
 
 pub async fn dispatch(addr: &str, cmd: Command) -> anyhow::Result<ExitCode> {
     let client = DynmeshClient::connect(addr).await?;
@@ -46,6 +47,37 @@ pub async fn dispatch(addr: &str, cmd: Command) -> anyhow::Result<ExitCode> {
             println!("{}", s.id);
             Ok(ExitCode::SUCCESS)
         }
+        Command::Lab(LabCommand::Submit {
+            experiment,
+            out,
+            label,
+            request_id,
+        }) => {
+            let experiment = std::fs::canonicalize(&experiment)
+                .with_context(|| format!("experiment {}", experiment.display()))?;
+            let out_dir = match out {
+                Some(o) => Some(
+                    std::path::absolute(&o).with_context(|| format!("--out {}", o.display()))?,
+                ),
+                None => None,
+            };
+            let opts = ExperimentOptions {
+                out_dir,
+                label,
+                request_id,
+            };
+            let s = client
+                .create_experiment_from_path(&experiment, &opts)
+                .await?;
+            println!(
+                "submitted experiment {} ({}), run folders in {}",
+                experiment.display(),
+                state_name(s.state()),
+                s.out_dir
+            );
+            println!("{}", s.id);
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Watch {
             id,
             from_seq,
@@ -74,7 +106,7 @@ pub async fn dispatch(addr: &str, cmd: Command) -> anyhow::Result<ExitCode> {
             println!("fetched {} file(s) to {}", files.len(), out.display());
             Ok(ExitCode::SUCCESS)
         }
-        Command::Run(_) | Command::Convert(_) | Command::Reeb(_) | Command::Spectrum(_) | Command::Plot(_) | Command::Lab(_) => {
+        Command::Run(_) | Command::Convert(_) | Command::Reeb(_) | Command::Spectrum(_) | Command::Plot(_) | Command::Lab(LabCommand::Run { .. }) => {
             anyhow::bail!("not a daemon command")
         }
     }
@@ -84,6 +116,12 @@ pub async fn dispatch(addr: &str, cmd: Command) -> anyhow::Result<ExitCode> {
 pub fn state_name(s: SessionState) -> &'static str {
     let n = s.as_str_name();
     n.strip_prefix("SESSION_STATE_").unwrap_or(n)
+}
+
+/// SESSION_KIND_EXPERIMENT → experiment
+fn kind_name(k: SessionKind) -> String {
+    let n = k.as_str_name();
+    n.strip_prefix("SESSION_KIND_").unwrap_or(n).to_ascii_lowercase()
 }
 
 fn exit_for(state: SessionState) -> ExitCode {
@@ -336,6 +374,7 @@ fn print_table(sessions: &[Session]) {
 
 fn print_session(s: &Session) {
     println!("id:       {}", s.id);
+    println!("kind:     {}", kind_name(s.kind()));
     println!("state:    {}", state_name(s.state()));
     println!("label:    {}", s.label);
     println!("created:  {} UTC", format_utc(s.created_unix_ms));

@@ -173,6 +173,20 @@ pub fn run_experiment(
     sink: &dyn Sink,
     cancel: &CancelToken,
 ) -> Result<ExperimentOutcome, LabRunError> {
+    run_experiment_with(cfg, output_root, sink, cancel, &mut |_| {})
+}
+
+/// [`run_experiment`], calling `on_run_dir` with the run folder as soon as
+/// it is created, before any event that names a file in it (the daemon
+/// records it as the session's output folder: artifact paths are relative
+/// to it).
+pub fn run_experiment_with(
+    cfg: &ExperimentConfig,
+    output_root: Option<&Path>,
+    sink: &dyn Sink,
+    cancel: &CancelToken,
+    on_run_dir: &mut dyn FnMut(&Path),
+) -> Result<ExperimentOutcome, LabRunError> {
     let scene = cfg.exp_name.clone();
     // Validate everything that can be validated before creating folders.
     let (params, param_warnings) = ConstitutiveParams::from_preset(cfg.preset.as_deref(), &cfg.params)?;
@@ -182,6 +196,7 @@ pub fn run_experiment(
 
     let root = output_root.map(Path::to_path_buf).unwrap_or_else(|| cfg.output_root.clone());
     let run_dir = create_run_dir(&root)?;
+    on_run_dir(&run_dir);
     let exp_dir = run_dir.join(&cfg.exp_name);
     std::fs::create_dir_all(&exp_dir).map_err(|e| LabRunError::Io { path: exp_dir.clone(), reason: e.to_string() })?;
     let open = |p: PathBuf| {

@@ -28,5 +28,5 @@ pub use pipeline::{EngineError, RunSummary, SceneOutcome, run};
 pub use basic_geometry::{CSV_NAME as BASIC_GEOMETRY_CSV, PLOT_NAME as BASIC_GEOMETRY_PLOT, STAGE as BASIC_GEOMETRY};
 pub use reeb_config::{GeodesicSolverChoice, GraphSimilarityParams, HeatTimeChoice, ReebMethod, ReebParams, VertexChoice};
 pub use lab_config::{ExperimentConfig, MeshSource};
-pub use lab_run::{ExperimentOutcome, LabRunError, run_experiment};
+pub use lab_run::{ExperimentOutcome, LabRunError, run_experiment, run_experiment_with};
 pub use progress::{CancelToken, CollectingSink, Event, LogLevel, NullSink, Sink};

@@ -24,49 +24,51 @@ _sym_db = _symbol_database.Default()
 
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x19\x64ynmesh/v1/sessions.proto\x12\ndynmesh.v1\"\xa4\x01\n\x15\x43reateAnalysisRequest\x12\x12\n\nrequest_id\x18\x01 \x01(\t\x12\x15\n\x0b\x63onfig_path\x18\x02 \x01(\tH\x00\x12\x15\n\x0b\x63onfig_yaml\x18\x03 \x01(\tH\x00\x12\x10\n\x08\x62\x61se_dir\x18\x04 \x01(\t\x12\r\n\x05\x62\x61tch\x18\x05 \x01(\x08\x12\x0f\n\x07out_dir\x18\x06 \x01(\t\x12\r\n\x05label\x18\x07 \x01(\tB\x08\n\x06\x63onfig\"\x1f\n\x11GetSessionRequest\x12\n\n\x02id\x18\x01 \x01(\t\"\x15\n\x13ListSessionsRequest\"=\n\x14ListSessionsResponse\x12%\n\x08sessions\x18\x01 \x03(\x0b\x32\x13.dynmesh.v1.Session\",\n\x0cWatchRequest\x12\n\n\x02id\x18\x01 \x01(\t\x12\x10\n\x08\x66rom_seq\x18\x02 \x01(\x04\"\x1b\n\rCancelRequest\x12\n\n\x02id\x18\x01 \x01(\t\"0\n\x14\x46\x65tchArtifactRequest\x12\n\n\x02id\x18\x01 \x01(\t\x12\x0c\n\x04path\x18\x02 \x01(\t\"\xd3\x02\n\x07Session\x12\n\n\x02id\x18\x01 \x01(\t\x12%\n\x04kind\x18\x02 \x01(\x0e\x32\x17.dynmesh.v1.SessionKind\x12\'\n\x05state\x18\x03 \x01(\x0e\x32\x18.dynmesh.v1.SessionState\x12\r\n\x05label\x18\x04 \x01(\t\x12\x12\n\nrequest_id\x18\x05 \x01(\t\x12\x17\n\x0f\x63reated_unix_ms\x18\x06 \x01(\x03\x12\x17\n\x0fupdated_unix_ms\x18\x07 \x01(\x03\x12\x0f\n\x07out_dir\x18\x08 \x01(\t\x12\'\n\tartifacts\x18\t \x03(\x0b\x32\x14.dynmesh.v1.Artifact\x12\r\n\x05\x65rror\x18\n \x01(\t\x12\x10\n\x08last_seq\x18\x0b \x01(\x04\x12\x13\n\x0b\x63onfig_yaml\x18\x0c \x01(\t\x12\'\n\x06scenes\x18\r \x03(\x0b\x32\x17.dynmesh.v1.SceneStatus\"f\n\x0bSceneStatus\x12\r\n\x05scene\x18\x01 \x01(\t\x12\x0e\n\x06status\x18\x02 \x01(\t\x12\r\n\x05\x65rror\x18\x03 \x01(\t\x12\x13\n\x0b\x66rames_done\x18\x04 \x01(\x04\x12\x14\n\x0c\x66rames_total\x18\x05 \x01(\x04\"I\n\x08\x41rtifact\x12\x0c\n\x04path\x18\x01 \x01(\t\x12\x12\n\nsize_bytes\x18\x02 \x01(\x04\x12\r\n\x05scene\x18\x03 \x01(\t\x12\x0c\n\x04kind\x18\x04 \x01(\t\"\x8c\x02\n\x0cSessionEvent\x12\x0b\n\x03seq\x18\x01 \x01(\x04\x12\x14\n\x0ctime_unix_ms\x18\x02 \x01(\x03\x12)\n\x05state\x18\x03 \x01(\x0b\x32\x18.dynmesh.v1.StateChangedH\x00\x12(\n\x08progress\x18\x04 \x01(\x0b\x32\x14.dynmesh.v1.ProgressH\x00\x12+\n\nmetric_row\x18\x05 \x01(\x0b\x32\x15.dynmesh.v1.MetricRowH\x00\x12\"\n\x03log\x18\x06 \x01(\x0b\x32\x13.dynmesh.v1.LogLineH\x00\x12(\n\x08\x61rtifact\x18\x07 \x01(\x0b\x32\x14.dynmesh.v1.ArtifactH\x00\x42\t\n\x07payload\"H\n\x0cStateChanged\x12\'\n\x05state\x18\x01 \x01(\x0e\x32\x18.dynmesh.v1.SessionState\x12\x0f\n\x07message\x18\x02 \x01(\t\"Z\n\x08Progress\x12\r\n\x05scene\x18\x01 \x01(\t\x12\r\n\x05stage\x18\x02 \x01(\t\x12\x0c\n\x04\x64one\x18\x03 \x01(\x04\x12\r\n\x05total\x18\x04 \x01(\x04\x12\x13\n\x0b\x65ta_seconds\x18\x05 \x01(\x01\"n\n\tMetricRow\x12\r\n\x05scene\x18\x01 \x01(\t\x12\r\n\x05table\x18\x02 \x01(\t\x12\r\n\x05\x66rame\x18\x03 \x01(\t\x12\x13\n\x0b\x66rame_index\x18\x04 \x01(\x04\x12\x0f\n\x07\x63olumns\x18\x05 \x03(\t\x12\x0e\n\x06values\x18\x06 \x03(\x01\"8\n\x07LogLine\x12\r\n\x05level\x18\x01 \x01(\t\x12\x0f\n\x07message\x18\x02 \x01(\t\x12\r\n\x05scene\x18\x03 \x01(\t\"A\n\rArtifactChunk\x12\x0c\n\x04\x64\x61ta\x18\x01 \x01(\x0c\x12\x0e\n\x06offset\x18\x02 \x01(\x04\x12\x12\n\ntotal_size\x18\x03 \x01(\x04*F\n\x0bSessionKind\x12\x1c\n\x18SESSION_KIND_UNSPECIFIED\x10\x00\x12\x19\n\x15SESSION_KIND_ANALYSIS\x10\x01*\xd5\x01\n\x0cSessionState\x12\x1d\n\x19SESSION_STATE_UNSPECIFIED\x10\x00\x12\x18\n\x14SESSION_STATE_QUEUED\x10\x01\x12\x19\n\x15SESSION_STATE_RUNNING\x10\x02\x12\x1b\n\x17SESSION_STATE_COMPLETED\x10\x03\x12\x18\n\x14SESSION_STATE_FAILED\x10\x04\x12\x1b\n\x17SESSION_STATE_CANCELLED\x10\x05\x12\x1d\n\x19SESSION_STATE_INTERRUPTED\x10\x06\x32\xa3\x03\n\x08Sessions\x12H\n\x0e\x43reateAnalysis\x12!.dynmesh.v1.CreateAnalysisRequest\x1a\x13.dynmesh.v1.Session\x12\x39\n\x03Get\x12\x1d.dynmesh.v1.GetSessionRequest\x1a\x13.dynmesh.v1.Session\x12I\n\x04List\x12\x1f.dynmesh.v1.ListSessionsRequest\x1a .dynmesh.v1.ListSessionsResponse\x12=\n\x05Watch\x12\x18.dynmesh.v1.WatchRequest\x1a\x18.dynmesh.v1.SessionEvent0\x01\x12\x38\n\x06\x43\x61ncel\x12\x19.dynmesh.v1.CancelRequest\x1a\x13.dynmesh.v1.Session\x12N\n\rFetchArtifact\x12 .dynmesh.v1.FetchArtifactRequest\x1a\x19.dynmesh.v1.ArtifactChunk0\x01\x62\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x19\x64ynmesh/v1/sessions.proto\x12\ndynmesh.v1\"\xa4\x01\n\x15\x43reateAnalysisRequest\x12\x12\n\nrequest_id\x18\x01 \x01(\t\x12\x15\n\x0b\x63onfig_path\x18\x02 \x01(\tH\x00\x12\x15\n\x0b\x63onfig_yaml\x18\x03 \x01(\tH\x00\x12\x10\n\x08\x62\x61se_dir\x18\x04 \x01(\t\x12\r\n\x05\x62\x61tch\x18\x05 \x01(\x08\x12\x0f\n\x07out_dir\x18\x06 \x01(\t\x12\r\n\x05label\x18\x07 \x01(\tB\x08\n\x06\x63onfig\"\xa3\x01\n\x17\x43reateExperimentRequest\x12\x12\n\nrequest_id\x18\x01 \x01(\t\x12\x19\n\x0f\x65xperiment_path\x18\x02 \x01(\tH\x00\x12\x19\n\x0f\x65xperiment_yaml\x18\x03 \x01(\tH\x00\x12\x10\n\x08\x62\x61se_dir\x18\x04 \x01(\t\x12\x0f\n\x07out_dir\x18\x05 \x01(\t\x12\r\n\x05label\x18\x06 \x01(\tB\x0c\n\nexperiment\"\x1f\n\x11GetSessionRequest\x12\n\n\x02id\x18\x01 \x01(\t\"\x15\n\x13ListSessionsRequest\"=\n\x14ListSessionsResponse\x12%\n\x08sessions\x18\x01 \x03(\x0b\x32\x13.dynmesh.v1.Session\",\n\x0cWatchRequest\x12\n\n\x02id\x18\x01 \x01(\t\x12\x10\n\x08\x66rom_seq\x18\x02 \x01(\x04\"\x1b\n\rCancelRequest\x12\n\n\x02id\x18\x01 \x01(\t\"0\n\x14\x46\x65tchArtifactRequest\x12\n\n\x02id\x18\x01 \x01(\t\x12\x0c\n\x04path\x18\x02 \x01(\t\"\xd3\x02\n\x07Session\x12\n\n\x02id\x18\x01 \x01(\t\x12%\n\x04kind\x18\x02 \x01(\x0e\x32\x17.dynmesh.v1.SessionKind\x12\'\n\x05state\x18\x03 \x01(\x0e\x32\x18.dynmesh.v1.SessionState\x12\r\n\x05label\x18\x04 \x01(\t\x12\x12\n\nrequest_id\x18\x05 \x01(\t\x12\x17\n\x0f\x63reated_unix_ms\x18\x06 \x01(\x03\x12\x17\n\x0fupdated_unix_ms\x18\x07 \x01(\x03\x12\x0f\n\x07out_dir\x18\x08 \x01(\t\x12\'\n\tartifacts\x18\t \x03(\x0b\x32\x14.dynmesh.v1.Artifact\x12\r\n\x05\x65rror\x18\n \x01(\t\x12\x10\n\x08last_seq\x18\x0b \x01(\x04\x12\x13\n\x0b\x63onfig_yaml\x18\x0c \x01(\t\x12\'\n\x06scenes\x18\r \x03(\x0b\x32\x17.dynmesh.v1.SceneStatus\"f\n\x0bSceneStatus\x12\r\n\x05scene\x18\x01 \x01(\t\x12\x0e\n\x06status\x18\x02 \x01(\t\x12\r\n\x05\x65rror\x18\x03 \x01(\t\x12\x13\n\x0b\x66rames_done\x18\x04 \x01(\x04\x12\x14\n\x0c\x66rames_total\x18\x05 \x01(\x04\"I\n\x08\x41rtifact\x12\x0c\n\x04path\x18\x01 \x01(\t\x12\x12\n\nsize_bytes\x18\x02 \x01(\x04\x12\r\n\x05scene\x18\x03 \x01(\t\x12\x0c\n\x04kind\x18\x04 \x01(\t\"\x8c\x02\n\x0cSessionEvent\x12\x0b\n\x03seq\x18\x01 \x01(\x04\x12\x14\n\x0ctime_unix_ms\x18\x02 \x01(\x03\x12)\n\x05state\x18\x03 \x01(\x0b\x32\x18.dynmesh.v1.StateChangedH\x00\x12(\n\x08progress\x18\x04 \x01(\x0b\x32\x14.dynmesh.v1.ProgressH\x00\x12+\n\nmetric_row\x18\x05 \x01(\x0b\x32\x15.dynmesh.v1.MetricRowH\x00\x12\"\n\x03log\x18\x06 \x01(\x0b\x32\x13.dynmesh.v1.LogLineH\x00\x12(\n\x08\x61rtifact\x18\x07 \x01(\x0b\x32\x14.dynmesh.v1.ArtifactH\x00\x42\t\n\x07payload\"H\n\x0cStateChanged\x12\'\n\x05state\x18\x01 \x01(\x0e\x32\x18.dynmesh.v1.SessionState\x12\x0f\n\x07message\x18\x02 \x01(\t\"Z\n\x08Progress\x12\r\n\x05scene\x18\x01 \x01(\t\x12\r\n\x05stage\x18\x02 \x01(\t\x12\x0c\n\x04\x64one\x18\x03 \x01(\x04\x12\r\n\x05total\x18\x04 \x01(\x04\x12\x13\n\x0b\x65ta_seconds\x18\x05 \x01(\x01\"n\n\tMetricRow\x12\r\n\x05scene\x18\x01 \x01(\t\x12\r\n\x05table\x18\x02 \x01(\t\x12\r\n\x05\x66rame\x18\x03 \x01(\t\x12\x13\n\x0b\x66rame_index\x18\x04 \x01(\x04\x12\x0f\n\x07\x63olumns\x18\x05 \x03(\t\x12\x0e\n\x06values\x18\x06 \x03(\x01\"8\n\x07LogLine\x12\r\n\x05level\x18\x01 \x01(\t\x12\x0f\n\x07message\x18\x02 \x01(\t\x12\r\n\x05scene\x18\x03 \x01(\t\"A\n\rArtifactChunk\x12\x0c\n\x04\x64\x61ta\x18\x01 \x01(\x0c\x12\x0e\n\x06offset\x18\x02 \x01(\x04\x12\x12\n\ntotal_size\x18\x03 \x01(\x04*c\n\x0bSessionKind\x12\x1c\n\x18SESSION_KIND_UNSPECIFIED\x10\x00\x12\x19\n\x15SESSION_KIND_ANALYSIS\x10\x01\x12\x1b\n\x17SESSION_KIND_EXPERIMENT\x10\x02*\xd5\x01\n\x0cSessionState\x12\x1d\n\x19SESSION_STATE_UNSPECIFIED\x10\x00\x12\x18\n\x14SESSION_STATE_QUEUED\x10\x01\x12\x19\n\x15SESSION_STATE_RUNNING\x10\x02\x12\x1b\n\x17SESSION_STATE_COMPLETED\x10\x03\x12\x18\n\x14SESSION_STATE_FAILED\x10\x04\x12\x1b\n\x17SESSION_STATE_CANCELLED\x10\x05\x12\x1d\n\x19SESSION_STATE_INTERRUPTED\x10\x06\x32\xf1\x03\n\x08Sessions\x12H\n\x0e\x43reateAnalysis\x12!.dynmesh.v1.CreateAnalysisRequest\x1a\x13.dynmesh.v1.Session\x12L\n\x10\x43reateExperiment\x12#.dynmesh.v1.CreateExperimentRequest\x1a\x13.dynmesh.v1.Session\x12\x39\n\x03Get\x12\x1d.dynmesh.v1.GetSessionRequest\x1a\x13.dynmesh.v1.Session\x12I\n\x04List\x12\x1f.dynmesh.v1.ListSessionsRequest\x1a .dynmesh.v1.ListSessionsResponse\x12=\n\x05Watch\x12\x18.dynmesh.v1.WatchRequest\x1a\x18.dynmesh.v1.SessionEvent0\x01\x12\x38\n\x06\x43\x61ncel\x12\x19.dynmesh.v1.CancelRequest\x1a\x13.dynmesh.v1.Session\x12N\n\rFetchArtifact\x12 .dynmesh.v1.FetchArtifactRequest\x1a\x19.dynmesh.v1.ArtifactChunk0\x01\x62\x06proto3')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
 _builder.BuildTopDescriptorsAndMessages(DESCRIPTOR, 'dynmesh.v1.sessions_pb2', _globals)
 if not _descriptor._USE_C_DESCRIPTORS:
   DESCRIPTOR._loaded_options = None
-  _globals['_SESSIONKIND']._serialized_start=1647
-  _globals['_SESSIONKIND']._serialized_end=1717
-  _globals['_SESSIONSTATE']._serialized_start=1720
-  _globals['_SESSIONSTATE']._serialized_end=1933
+  _globals['_SESSIONKIND']._serialized_start=1813
+  _globals['_SESSIONKIND']._serialized_end=1912
+  _globals['_SESSIONSTATE']._serialized_start=1915
+  _globals['_SESSIONSTATE']._serialized_end=2128
   _globals['_CREATEANALYSISREQUEST']._serialized_start=42
   _globals['_CREATEANALYSISREQUEST']._serialized_end=206
-  _globals['_GETSESSIONREQUEST']._serialized_start=208
-  _globals['_GETSESSIONREQUEST']._serialized_end=239
-  _globals['_LISTSESSIONSREQUEST']._serialized_start=241
-  _globals['_LISTSESSIONSREQUEST']._serialized_end=262
-  _globals['_LISTSESSIONSRESPONSE']._serialized_start=264
-  _globals['_LISTSESSIONSRESPONSE']._serialized_end=325
-  _globals['_WATCHREQUEST']._serialized_start=327
-  _globals['_WATCHREQUEST']._serialized_end=371
-  _globals['_CANCELREQUEST']._serialized_start=373
-  _globals['_CANCELREQUEST']._serialized_end=400
-  _globals['_FETCHARTIFACTREQUEST']._serialized_start=402
-  _globals['_FETCHARTIFACTREQUEST']._serialized_end=450
-  _globals['_SESSION']._serialized_start=453
-  _globals['_SESSION']._serialized_end=792
-  _globals['_SCENESTATUS']._serialized_start=794
-  _globals['_SCENESTATUS']._serialized_end=896
-  _globals['_ARTIFACT']._serialized_start=898
-  _globals['_ARTIFACT']._serialized_end=971
-  _globals['_SESSIONEVENT']._serialized_start=974
-  _globals['_SESSIONEVENT']._serialized_end=1242
-  _globals['_STATECHANGED']._serialized_start=1244
-  _globals['_STATECHANGED']._serialized_end=1316
-  _globals['_PROGRESS']._serialized_start=1318
-  _globals['_PROGRESS']._serialized_end=1408
-  _globals['_METRICROW']._serialized_start=1410
-  _globals['_METRICROW']._serialized_end=1520
-  _globals['_LOGLINE']._serialized_start=1522
-  _globals['_LOGLINE']._serialized_end=1578
-  _globals['_ARTIFACTCHUNK']._serialized_start=1580
-  _globals['_ARTIFACTCHUNK']._serialized_end=1645
-  _globals['_SESSIONS']._serialized_start=1936
-  _globals['_SESSIONS']._serialized_end=2355
+  _globals['_CREATEEXPERIMENTREQUEST']._serialized_start=209
+  _globals['_CREATEEXPERIMENTREQUEST']._serialized_end=372
+  _globals['_GETSESSIONREQUEST']._serialized_start=374
+  _globals['_GETSESSIONREQUEST']._serialized_end=405
+  _globals['_LISTSESSIONSREQUEST']._serialized_start=407
+  _globals['_LISTSESSIONSREQUEST']._serialized_end=428
+  _globals['_LISTSESSIONSRESPONSE']._serialized_start=430
+  _globals['_LISTSESSIONSRESPONSE']._serialized_end=491
+  _globals['_WATCHREQUEST']._serialized_start=493
+  _globals['_WATCHREQUEST']._serialized_end=537
+  _globals['_CANCELREQUEST']._serialized_start=539
+  _globals['_CANCELREQUEST']._serialized_end=566
+  _globals['_FETCHARTIFACTREQUEST']._serialized_start=568
+  _globals['_FETCHARTIFACTREQUEST']._serialized_end=616
+  _globals['_SESSION']._serialized_start=619
+  _globals['_SESSION']._serialized_end=958
+  _globals['_SCENESTATUS']._serialized_start=960
+  _globals['_SCENESTATUS']._serialized_end=1062
+  _globals['_ARTIFACT']._serialized_start=1064
+  _globals['_ARTIFACT']._serialized_end=1137
+  _globals['_SESSIONEVENT']._serialized_start=1140
+  _globals['_SESSIONEVENT']._serialized_end=1408
+  _globals['_STATECHANGED']._serialized_start=1410
+  _globals['_STATECHANGED']._serialized_end=1482
+  _globals['_PROGRESS']._serialized_start=1484
+  _globals['_PROGRESS']._serialized_end=1574
+  _globals['_METRICROW']._serialized_start=1576
+  _globals['_METRICROW']._serialized_end=1686
+  _globals['_LOGLINE']._serialized_start=1688
+  _globals['_LOGLINE']._serialized_end=1744
+  _globals['_ARTIFACTCHUNK']._serialized_start=1746
+  _globals['_ARTIFACTCHUNK']._serialized_end=1811
+  _globals['_SESSIONS']._serialized_start=2131
+  _globals['_SESSIONS']._serialized_end=2628
 # @@protoc_insertion_point(module_scope)

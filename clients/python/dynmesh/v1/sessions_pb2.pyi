@@ -11,6 +11,7 @@ class SessionKind(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = ()
     SESSION_KIND_UNSPECIFIED: _ClassVar[SessionKind]
     SESSION_KIND_ANALYSIS: _ClassVar[SessionKind]
+    SESSION_KIND_EXPERIMENT: _ClassVar[SessionKind]
 
 class SessionState(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = ()
@@ -23,6 +24,7 @@ class SessionState(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     SESSION_STATE_INTERRUPTED: _ClassVar[SessionState]
 SESSION_KIND_UNSPECIFIED: SessionKind
 SESSION_KIND_ANALYSIS: SessionKind
+SESSION_KIND_EXPERIMENT: SessionKind
 SESSION_STATE_UNSPECIFIED: SessionState
 SESSION_STATE_QUEUED: SessionState
 SESSION_STATE_RUNNING: SessionState
@@ -48,6 +50,22 @@ class CreateAnalysisRequest(_message.Message):
     out_dir: str
     label: str
     def __init__(self, request_id: _Optional[str] = ..., config_path: _Optional[str] = ..., config_yaml: _Optional[str] = ..., base_dir: _Optional[str] = ..., batch: _Optional[bool] = ..., out_dir: _Optional[str] = ..., label: _Optional[str] = ...) -> None: ...
+
+class CreateExperimentRequest(_message.Message):
+    __slots__ = ("request_id", "experiment_path", "experiment_yaml", "base_dir", "out_dir", "label")
+    REQUEST_ID_FIELD_NUMBER: _ClassVar[int]
+    EXPERIMENT_PATH_FIELD_NUMBER: _ClassVar[int]
+    EXPERIMENT_YAML_FIELD_NUMBER: _ClassVar[int]
+    BASE_DIR_FIELD_NUMBER: _ClassVar[int]
+    OUT_DIR_FIELD_NUMBER: _ClassVar[int]
+    LABEL_FIELD_NUMBER: _ClassVar[int]
+    request_id: str
+    experiment_path: str
+    experiment_yaml: str
+    base_dir: str
+    out_dir: str
+    label: str
+    def __init__(self, request_id: _Optional[str] = ..., experiment_path: _Optional[str] = ..., experiment_yaml: _Optional[str] = ..., base_dir: _Optional[str] = ..., out_dir: _Optional[str] = ..., label: _Optional[str] = ...) -> None: ...
 
 class GetSessionRequest(_message.Message):
     __slots__ = ("id",)

@@ -39,6 +39,11 @@ class SessionsStub:
                 request_serializer=dynmesh_dot_v1_dot_sessions__pb2.CreateAnalysisRequest.SerializeToString,
                 response_deserializer=dynmesh_dot_v1_dot_sessions__pb2.Session.FromString,
                 _registered_method=True)
+        self.CreateExperiment = channel.unary_unary(
+                '/dynmesh.v1.Sessions/CreateExperiment',
+                request_serializer=dynmesh_dot_v1_dot_sessions__pb2.CreateExperimentRequest.SerializeToString,
+                response_deserializer=dynmesh_dot_v1_dot_sessions__pb2.Session.FromString,
+                _registered_method=True)
         self.Get = channel.unary_unary(
                 '/dynmesh.v1.Sessions/Get',
                 request_serializer=dynmesh_dot_v1_dot_sessions__pb2.GetSessionRequest.SerializeToString,
@@ -73,6 +78,17 @@ class SessionsServicer:
         """Creates and starts an analysis session from a YAML config.
         INVALID_ARGUMENT (naming the field) for a bad config or a path outside the
         daemon's allowed roots.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def CreateExperiment(self, request, context):
+        """Creates and starts a virtual-lab experiment session from an experiment
+        YAML (the file of `dynmesh lab run`). The YAML is parsed and checked
+        before the session is queued: INVALID_ARGUMENT naming the file and the
+        key for a bad experiment, or naming the request field for a path outside
+        the daemon's allowed roots. It runs on the same queue as analyses.
         """
         context.set_code(grpc.StatusCode.UNIMPLEMENTED)
         context.set_details('Method not implemented!')
@@ -123,6 +139,11 @@ def add_SessionsServicer_to_server(servicer, server):
             'CreateAnalysis': grpc.unary_unary_rpc_method_handler(
                     servicer.CreateAnalysis,
                     request_deserializer=dynmesh_dot_v1_dot_sessions__pb2.CreateAnalysisRequest.FromString,
+                    response_serializer=dynmesh_dot_v1_dot_sessions__pb2.Session.SerializeToString,
+            ),
+            'CreateExperiment': grpc.unary_unary_rpc_method_handler(
+                    servicer.CreateExperiment,
+                    request_deserializer=dynmesh_dot_v1_dot_sessions__pb2.CreateExperimentRequest.FromString,
                     response_serializer=dynmesh_dot_v1_dot_sessions__pb2.Session.SerializeToString,
             ),
             'Get': grpc.unary_unary_rpc_method_handler(
@@ -177,6 +198,33 @@ class Sessions:
             target,
             '/dynmesh.v1.Sessions/CreateAnalysis',
             dynmesh_dot_v1_dot_sessions__pb2.CreateAnalysisRequest.SerializeToString,
+            dynmesh_dot_v1_dot_sessions__pb2.Session.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def CreateExperiment(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/dynmesh.v1.Sessions/CreateExperiment',
+            dynmesh_dot_v1_dot_sessions__pb2.CreateExperimentRequest.SerializeToString,
             dynmesh_dot_v1_dot_sessions__pb2.Session.FromString,
             options,
             channel_credentials,
