@@ -204,7 +204,7 @@ pub struct VelocitySolver {
 pub const COEFFICIENT_TOLERANCE: f64 = 0.05;
 
 /// Solves between refactorisations of the preconditioner.
-pub const PRECONDITIONER_AGE: usize = 8;
+pub const PRECONDITIONER_AGE: usize = 20;
 
 impl VelocitySolver {
     /// Forgets the factorisations and their symbolic analysis (topology change).
