@@ -59,6 +59,20 @@ pub(crate) struct Pattern {
     col_ptr: Vec<u32>,
     row_idx: Arc<[u32]>,
     symbolic: Arc<SymbolicCholesky<u32>>,
+    /// The two-way split of the elimination tree, when the ordering was
+    /// built for it ([`Pattern::new_two_way`]).
+    split: Option<TwoWay>,
+}
+
+/// A split of the elimination tree of the ordered matrix into two groups
+/// of whole subtrees, columns `[0, a)` and `[a, a + b)`, and their common
+/// ancestors `[a + b, n)`: the factor is
+/// `[L_AA 0 0; 0 L_BB 0; L_TA L_TB L_TT]`, so both substitutions run the
+/// two groups on two threads.
+#[derive(Debug, Clone, Copy)]
+struct TwoWay {
+    a: usize,
+    b: usize,
 }
 
 impl Pattern {
@@ -80,7 +94,55 @@ impl Pattern {
             col_ptr,
             row_idx: a.col_idx().into(),
             symbolic: Arc::new(symbolic),
+            split: None,
         })
+    }
+
+    /// Like [`Pattern::new`], with the AMD ordering rearranged (a
+    /// topological reordering of its elimination tree: the same fill) so
+    /// that two halves of the tree are contiguous (see [`TwoWay`]). Falls
+    /// back to the plain ordering when the tree has no useful split.
+    pub(crate) fn new_two_way(a: &CsrMatrix) -> Result<Self, SpectralError> {
+        let amd = Self::new(a)?;
+        let SymbolicCholeskyRaw::Simplicial(sym) = amd.symbolic.raw() else {
+            return Ok(amd);
+        };
+        let Some(fwd) = amd.symbolic.perm().map(|p| p.arrays().0.to_vec()) else {
+            return Ok(amd);
+        };
+        let Some((order, split)) = two_way_order(sym.col_ptr(), sym.row_idx()) else {
+            return Ok(amd);
+        };
+        let n = amd.n;
+        let new_fwd: Vec<u32> = order.iter().map(|&k| fwd[k]).collect();
+        let mut new_inv = vec![0u32; n];
+        for (k, &r) in new_fwd.iter().enumerate() {
+            new_inv[r as usize] = k as u32;
+        }
+        let sym_a = SymbolicSparseColMatRef::new_checked(n, n, &amd.col_ptr, None, a.col_idx());
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+            ..Default::default()
+        };
+        let perm = faer::perm::PermRef::new_checked(&new_fwd, &new_inv, n);
+        let symbolic = factorize_symbolic_cholesky(sym_a, Side::Upper, SymmetricOrdering::Custom(perm), params)
+            .map_err(|e| SpectralError::Factorization(format!("symbolic analysis failed: {e:?}")))?;
+        // Keep the split only when the factor has the block structure (and
+        // the fill of the AMD ordering).
+        let SymbolicCholeskyRaw::Simplicial(s2) = symbolic.raw() else {
+            return Ok(amd);
+        };
+        let (cp, ri) = (s2.col_ptr(), s2.row_idx());
+        let (ea, eb) = (split.a, split.a + split.b);
+        // Group A columns reach no group B row (group B columns only have
+        // rows below their own, in B or the top, by construction).
+        let blocked = (0..ea).all(|j| {
+            ri[cp[j] as usize + 1..cp[j + 1] as usize].iter().all(|&r| (r as usize) < ea || (r as usize) >= eb)
+        });
+        if !blocked || symbolic.len_val() != amd.symbolic.len_val() {
+            return Ok(amd);
+        }
+        Ok(Self { symbolic: Arc::new(symbolic), split: Some(split), ..amd })
     }
 
     /// Whether `a` has exactly the pattern analysed here (same row pointers
@@ -186,6 +248,112 @@ impl Pattern {
     }
 }
 
+/// Factors below this many stored entries are solved on one thread (the
+/// split is not worth a thread hand-off).
+const TWO_WAY_MIN_NNZ: usize = 20_000;
+
+/// The elimination tree of a simplicial factor (`parent[j] > j`, or
+/// `usize::MAX` at a root) and a reordering for [`TwoWay`]: the subtrees
+/// hanging off a heavy path from the root are dealt to two groups by
+/// weight (stored entries), the path itself is the top. Returns the new
+/// order (`order[k]` = old column at position `k`) and the split, or `None`
+/// when no split leaves the critical path below 80% of the work.
+fn two_way_order(cp: &[u32], ri: &[u32]) -> Option<(Vec<usize>, TwoWay)> {
+    let n = cp.len().saturating_sub(1);
+    if n < 4 || (cp[n] as usize) < TWO_WAY_MIN_NNZ {
+        return None;
+    }
+    let mut parent = vec![usize::MAX; n];
+    for j in 0..n {
+        for &r in &ri[cp[j] as usize + 1..cp[j + 1] as usize] {
+            let r = r as usize;
+            if r > j && r < parent[j] {
+                parent[j] = r;
+            }
+        }
+    }
+    let weight: Vec<f64> = (0..n).map(|j| (cp[j + 1] - cp[j]) as f64).collect();
+    let mut sub = weight.clone();
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let mut roots = Vec::new();
+    for j in 0..n {
+        match parent[j] {
+            usize::MAX => roots.push(j),
+            p => {
+                sub[p] += sub[j];
+                children[p].push(j);
+            }
+        }
+    }
+    let total: f64 = weight.iter().sum();
+    // Walk down the heaviest child; at every level the candidate groups are
+    // the subtrees already left beside the path plus the current children.
+    let mut chain: Vec<usize> = Vec::new();
+    let mut chain_weight = 0.0;
+    let mut beside: Vec<usize> = Vec::new();
+    let mut level: Vec<usize> = roots;
+    let mut best: Option<(f64, Vec<usize>, Vec<usize>, usize)> = None; // (cost, A roots, B roots, chain length)
+    for _ in 0..n {
+        let mut cands: Vec<usize> = beside.iter().chain(&level).copied().collect();
+        cands.sort_by(|&x, &y| sub[y].total_cmp(&sub[x]).then(x.cmp(&y)));
+        let (mut ga, mut gb, mut wa, mut wb) = (Vec::new(), Vec::new(), 0.0, 0.0);
+        for &c in &cands {
+            if wa <= wb {
+                ga.push(c);
+                wa += sub[c];
+            } else {
+                gb.push(c);
+                wb += sub[c];
+            }
+        }
+        let cost = chain_weight + wa.max(wb);
+        if !gb.is_empty() && best.as_ref().is_none_or(|b| cost < b.0) {
+            best = Some((cost, ga, gb, chain.len()));
+        }
+        // Descend into the heaviest node of this level.
+        let Some(&heavy) = level.iter().max_by(|&&x, &&y| sub[x].total_cmp(&sub[y]).then(y.cmp(&x))) else {
+            break;
+        };
+        if chain_weight + weight[heavy] >= best.as_ref().map_or(total, |b| b.0) || beside.len() > 4096 {
+            break; // the top alone would cost more than the best split
+        }
+        beside.extend(level.iter().copied().filter(|&c| c != heavy));
+        chain.push(heavy);
+        chain_weight += weight[heavy];
+        level = children[heavy].clone();
+    }
+    let (cost, ga, gb, chain_len) = best?;
+    if cost > 0.8 * total {
+        return None;
+    }
+    // Label: 0 = group A, 1 = group B, 2 = top (the chain).
+    let mut label = vec![u8::MAX; n];
+    for &c in &chain[..chain_len] {
+        label[c] = 2;
+    }
+    for &r in &ga {
+        label[r] = 0;
+    }
+    for &r in &gb {
+        label[r] = 1;
+    }
+    for j in (0..n).rev() {
+        if label[j] == u8::MAX {
+            label[j] = match parent[j] {
+                usize::MAX => 2,
+                p => label[p],
+            };
+        }
+    }
+    let mut order = Vec::with_capacity(n);
+    for g in 0..3u8 {
+        order.extend((0..n).filter(|&j| label[j] == g));
+    }
+    let a = label.iter().filter(|&&l| l == 0).count();
+    let b = label.iter().filter(|&&l| l == 1).count();
+    Some((order, TwoWay { a, b }))
+}
+
 /// Sparse symmetric positive definite factorisation `P A Pᵀ = L Lᵀ`
 /// (faer's simplicial Cholesky with an AMD fill-reducing ordering `P`) of a
 /// symmetric matrix given in full CSR storage.
@@ -208,6 +376,24 @@ impl Cholesky {
         let pattern = Pattern::new(a)?;
         let values = pattern.llt_values(a)?;
         Ok(Cholesky { pattern, values })
+    }
+
+    /// Factors `a` like [`Cholesky::factor`], with the fill-reducing
+    /// ordering rearranged (same fill) so that [`Cholesky::solve_lanes`]
+    /// runs the two halves of the elimination tree on two threads (rayon's
+    /// pool) when the factor is large enough; the result does not depend on
+    /// the number of threads. The ordering, and so the last bits of the
+    /// solutions, differ from [`Cholesky::factor`]'s.
+    pub fn factor_two_way(a: &CsrMatrix) -> Result<Cholesky, SpectralError> {
+        let pattern = Pattern::new_two_way(a)?;
+        let values = pattern.llt_values(a)?;
+        Ok(Cholesky { pattern, values })
+    }
+
+    /// Whether the solves of this factor run on two threads (see
+    /// [`Cholesky::factor_two_way`]).
+    pub fn is_two_way(&self) -> bool {
+        self.pattern.split.is_some()
     }
 
     /// Factors `a`, reusing the symbolic analysis of `self` when `a` has the
@@ -388,7 +574,10 @@ impl Cholesky {
             Some(f) => scratch.extend(f.iter().map(|&r| x[r as usize])),
             None => scratch.extend_from_slice(x),
         }
-        faer::traits::pulp::Arch::new().dispatch(LanesSolve { cp, ri, lv, y: &mut scratch[..] });
+        match self.pattern.split {
+            Some(split) => substitute_two_way(cp, ri, lv, &mut scratch[..], split),
+            None => faer::traits::pulp::Arch::new().dispatch(LanesSolve { cp, ri, lv, y: &mut scratch[..] }),
+        }
         match fwd {
             Some(f) => {
                 for (k, &r) in f.iter().enumerate() {
@@ -438,6 +627,125 @@ fn substitute_lanes<const W: usize>(cp: &[u32], ri: &[u32], lv: &[f64], y: &mut 
         let yj = &mut y[j];
         for c in 0..W {
             yj[c] = (yj[c] - acc[c]) / d;
+        }
+    }
+}
+
+/// [`substitute_lanes`] for a factor with a [`TwoWay`] split: the two
+/// groups on two threads (the group A and B contributions to the top rows
+/// are summed afterwards in a fixed order, so the result does not depend
+/// on the threads' timing), the top on one.
+fn substitute_two_way<const W: usize>(cp: &[u32], ri: &[u32], lv: &[f64], y: &mut [[f64; W]], split: TwoWay) {
+    let n = y.len();
+    let (ea, eb) = (split.a, split.a + split.b);
+    let nt = n - eb;
+    let (ya, rest) = y.split_at_mut(ea);
+    let (yb, yt) = rest.split_at_mut(split.b);
+    let arch = faer::traits::pulp::Arch::new();
+    let (acc_a, acc_b) = rayon::join(
+        || arch.dispatch(GroupForward { g: Group { cp, ri, lv, lo: 0, eb, y: &mut *ya }, nt }),
+        || arch.dispatch(GroupForward { g: Group { cp, ri, lv, lo: ea, eb, y: &mut *yb }, nt }),
+    );
+    for ((t, a), b) in yt.iter_mut().zip(&acc_a).zip(&acc_b) {
+        for c in 0..W {
+            t[c] -= a[c] + b[c];
+        }
+    }
+    // The top, whose rows are all its own.
+    arch.dispatch(GroupForward { g: Group { cp, ri, lv, lo: eb, eb: n, y: &mut *yt }, nt: 0 });
+    arch.dispatch(GroupBackward { g: Group { cp, ri, lv, lo: eb, eb: n, y: &mut *yt }, top: &[] });
+    let yt: &[[f64; W]] = yt;
+    rayon::join(
+        || arch.dispatch(GroupBackward { g: Group { cp, ri, lv, lo: 0, eb, y: ya }, top: yt }),
+        || arch.dispatch(GroupBackward { g: Group { cp, ri, lv, lo: ea, eb, y: yb }, top: yt }),
+    );
+}
+
+/// Forward substitution of the columns `[lo, lo + y.len())` of one group
+/// (rows `r < eb` are in `y`, at `r − lo`); returns the sums `Σ L_rj y_j`
+/// for the `nt` top rows `r ≥ eb`.
+struct GroupForward<'a, const W: usize> {
+    g: Group<'a, W>,
+    nt: usize,
+}
+
+/// The columns `[lo, lo + y.len())` of a simplicial factor whose rows
+/// `r < eb` are held in `y` (at `r − lo`).
+struct Group<'a, const W: usize> {
+    cp: &'a [u32],
+    ri: &'a [u32],
+    lv: &'a [f64],
+    lo: usize,
+    eb: usize,
+    y: &'a mut [[f64; W]],
+}
+
+impl<const W: usize> faer::traits::pulp::WithSimd for GroupForward<'_, W> {
+    type Output = Vec<[f64; W]>;
+
+    #[inline(always)]
+    fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) -> Self::Output {
+        let Self { g: Group { cp, ri, lv, lo, eb, y }, nt } = self;
+        let mut acc = vec![[0.0; W]; nt];
+        for jl in 0..y.len() {
+            let j = lo + jl;
+            let (p0, p1) = (cp[j] as usize, cp[j + 1] as usize);
+            let d = lv[p0];
+            let mut yj = y[jl];
+            for v in &mut yj {
+                *v /= d;
+            }
+            y[jl] = yj;
+            for p in p0 + 1..p1 {
+                let r = ri[p] as usize;
+                let l = lv[p];
+                let t = if r < eb { &mut y[r - lo] } else { &mut acc[r - eb] };
+                if r < eb {
+                    for c in 0..W {
+                        t[c] -= l * yj[c];
+                    }
+                } else {
+                    for c in 0..W {
+                        t[c] += l * yj[c];
+                    }
+                }
+            }
+        }
+        acc
+    }
+}
+
+/// Backward substitution of the columns `[lo, lo + y.len())` of one group
+/// (rows `r < eb` are in `y`, at `r − lo`), reading the solved top rows
+/// `r ≥ eb` from `top`.
+struct GroupBackward<'a, const W: usize> {
+    g: Group<'a, W>,
+    top: &'a [[f64; W]],
+}
+
+impl<const W: usize> faer::traits::pulp::WithSimd for GroupBackward<'_, W> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) {
+        let Self { g: Group { cp, ri, lv, lo, eb, y }, top } = self;
+        for jl in (0..y.len()).rev() {
+            let j = lo + jl;
+            let (p0, p1) = (cp[j] as usize, cp[j + 1] as usize);
+            let d = lv[p0];
+            let mut acc = [0.0f64; W];
+            for p in p0 + 1..p1 {
+                let r = ri[p] as usize;
+                let l = lv[p];
+                let t = if r < eb { &y[r - lo] } else { &top[r - eb] };
+                for c in 0..W {
+                    acc[c] += l * t[c];
+                }
+            }
+            let yj = &mut y[jl];
+            for c in 0..W {
+                yj[c] = (yj[c] - acc[c]) / d;
+            }
         }
     }
 }
@@ -690,6 +998,37 @@ mod tests {
             }
         }
         assert!(lanes.iter().all(|l| l[3] == 0.0));
+    }
+
+    #[test]
+    fn two_way_factor_has_the_same_fill_and_solves_identically_on_any_thread_count() {
+        let mesh = icosphere(4, 1.0);
+        let a = mass_plus_stiffness(&cotan_laplacian(&mesh), &vertex_areas(&mesh), 1.0, -0.01);
+        let n = a.n_rows();
+        let plain = Cholesky::factor(&a).unwrap();
+        let split = Cholesky::factor_two_way(&a).unwrap();
+        assert!(split.is_two_way() && !plain.is_two_way());
+        assert_eq!(split.factor_nnz(), plain.factor_nnz(), "a topological reordering keeps the fill");
+        let cols: Vec<Vec<f64>> = (0..3).map(|k| rhs(n, 5 + k)).collect();
+        let lanes: Vec<[f64; 3]> = (0..n).map(|i| [cols[0][i], cols[1][i], cols[2][i]]).collect();
+        let solve_on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let mut x = lanes.clone();
+            pool.install(|| split.solve_lanes(&mut x, &mut Vec::new()));
+            x
+        };
+        let (one, two) = (solve_on(1), solve_on(2));
+        assert_eq!(one, two, "the result does not depend on the threads");
+        for (k, col) in cols.iter().enumerate() {
+            let x = plain.solve(col);
+            let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for i in 0..n {
+                assert!((two[i][k] - x[i]).abs() <= 1e-12 * scale, "column {k} row {i}");
+            }
+        }
+        // Refactoring keeps the ordering; small factors are not split.
+        assert!(split.refactor(&a).unwrap().is_two_way());
+        assert!(!Cholesky::factor_two_way(&spd_matrix()).unwrap().is_two_way());
     }
 
     #[test]
