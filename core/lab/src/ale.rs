@@ -56,16 +56,30 @@ pub fn regularize(sim: &mut Simulator) -> Result<usize, LabError> {
             .zip(geom.vertex_normal.iter().zip(&geom.mean_curvature))
             .map(|((x, d), (nn, h))| add(add(*x, *d), scale(*nn, -0.5 * h * dot(*d, *d))))
             .collect();
-        let g_new = Geometry::new(conn, &new_x)?;
         let before = geom.integral(&state.c);
-        transport(conn, geom, &u, &mut state.c);
-        transport(conn, geom, &u, &mut state.c_eq);
-        if let Some(c0) = state.c0_field.as_mut() {
-            // Carry the curvature strain C0 − 2H, as the rest lengths carry
-            // ℓ/ℓ0: the mesh motion moves no material and must not create
-            // bending stress.
-            let mut strain: Vec<f64> = c0.iter().zip(&geom.mean_curvature).map(|(c, h)| c - 2.0 * h).collect();
-            transport(conn, geom, &u, &mut strain);
+        // The new geometry and the transport of the carried fields (which
+        // reads the old one) run side by side.
+        let geom_old: &Geometry = geom;
+        let conn_ref: &Connectivity = conn;
+        let (c, c_eq, c0) = (&mut state.c, &mut state.c_eq, &mut state.c0_field);
+        let (g_new, strain) = rayon::join(
+            || Geometry::new(conn_ref, &new_x),
+            || {
+                transport(conn_ref, geom_old, &u, c);
+                transport(conn_ref, geom_old, &u, c_eq);
+                // Carry the curvature strain C0 − 2H, as the rest lengths
+                // carry ℓ/ℓ0: the mesh motion moves no material and must
+                // not create bending stress.
+                c0.as_ref().map(|c0| {
+                    let mut strain: Vec<f64> =
+                        c0.iter().zip(&geom_old.mean_curvature).map(|(c, h)| c - 2.0 * h).collect();
+                    transport(conn_ref, geom_old, &u, &mut strain);
+                    strain
+                })
+            },
+        );
+        let g_new = g_new?;
+        if let (Some(c0), Some(strain)) = (state.c0_field.as_mut(), strain) {
             for ((c, s), h) in c0.iter_mut().zip(&strain).zip(&g_new.mean_curvature) {
                 *c = 2.0 * h + s;
             }

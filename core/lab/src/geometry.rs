@@ -132,46 +132,11 @@ impl Geometry {
         if x.len() != n {
             return Err(LabError::Internal(format!("{} positions for {} vertices", x.len(), n)));
         }
-        let nf = conn.faces.len();
-        let mut face_area = Vec::with_capacity(nf);
-        let mut face_normal = Vec::with_capacity(nf);
-        let mut face_grad = Vec::with_capacity(nf);
-        let mut quality = Vec::with_capacity(nf);
-        let mut vertex_area = vec![0.0; n];
-        let mut nacc = vec![[0.0; 3]; n];
-        let mut angle_sum = vec![0.0; n];
-        let mut volume = 0.0;
-        let o = x.first().copied().unwrap_or([0.0; 3]);
-        for f in &conn.faces {
-            let p = [x[f[0] as usize], x[f[1] as usize], x[f[2] as usize]];
-            let e = [sub(p[2], p[1]), sub(p[0], p[2]), sub(p[1], p[0])]; // e_k opposite corner k
-            let nn = cross(e[2], sub(p[2], p[0]));
-            let dbl = norm(nn);
-            let a = 0.5 * dbl;
-            let unit = if dbl > 0.0 { scale(nn, 1.0 / dbl) } else { [0.0; 3] };
-            let mut g = [[0.0; 3]; 3];
-            if dbl > 0.0 {
-                for k in 0..3 {
-                    g[k] = scale(cross(unit, e[k]), 1.0 / dbl);
-                }
-            }
-            let l2: f64 = e.iter().map(|v| dot(*v, *v)).sum();
-            quality.push(if l2 > 0.0 { (4.0 * 3f64.sqrt() * a / l2).clamp(0.0, 1.0) } else { 0.0 });
-            for k in 0..3 {
-                let i = f[k] as usize;
-                vertex_area[i] += a / 3.0;
-                nacc[i] = add(nacc[i], nn);
-                // Interior angle at corner k between the sides to k+1 and k+2.
-                let u = sub(p[(k + 1) % 3], p[k]);
-                let v = sub(p[(k + 2) % 3], p[k]);
-                angle_sum[i] += norm(cross(u, v)).atan2(dot(u, v));
-            }
-            volume += dot(sub(p[0], o), cross(sub(p[1], o), sub(p[2], o)));
-            face_area.push(a);
-            face_normal.push(unit);
-            face_grad.push(g);
-        }
-        volume /= 6.0;
+        // The face loop and the stiffness/edge part are independent: they
+        // run side by side on two threads.
+        let (faces, edges) = rayon::join(|| face_pass(conn, x), || edge_pass(conn, x));
+        let FacePass { face_area, face_normal, face_grad, quality, vertex_area, nacc, angle_sum, volume } = faces;
+        let EdgePass { w, wx, edge_length, mean_edge, short_edge } = edges?;
         let vertex_normal: Vec<[f64; 3]> = nacc
             .iter()
             .map(|v| {
@@ -179,11 +144,6 @@ impl Geometry {
                 if l > 0.0 { scale(*v, 1.0 / l) } else { [0.0; 3] }
             })
             .collect();
-        let w = conn
-            .assembly
-            .stiffness(x)
-            .ok_or_else(|| LabError::Internal("stiffness assembly size mismatch".into()))?;
-        let wx = w.mul_vec3(x);
         let mut mean_curvature = vec![0.0; n];
         let mut gaussian_curvature = vec![0.0; n];
         for i in 0..n {
@@ -192,10 +152,6 @@ impl Geometry {
                 gaussian_curvature[i] = (2.0 * PI - angle_sum[i]) / vertex_area[i];
             }
         }
-        let edge_length: Vec<f64> =
-            conn.edges.iter().map(|&[a, b]| norm(sub(x[a as usize], x[b as usize]))).collect();
-        let mean_edge = edge_length.iter().sum::<f64>() / edge_length.len().max(1) as f64;
-        let short_edge = percentile(&edge_length, 0.05);
         let area = face_area.iter().sum();
         Ok(Self {
             face_area,
@@ -264,6 +220,89 @@ impl Geometry {
     pub fn integral(&self, f: &[f64]) -> f64 {
         f.iter().zip(&self.vertex_area).map(|(v, a)| v * a).sum()
     }
+}
+
+/// Per-face quantities and their sums on the vertices.
+struct FacePass {
+    face_area: Vec<f64>,
+    face_normal: Vec<[f64; 3]>,
+    face_grad: Vec<[[f64; 3]; 3]>,
+    quality: Vec<f64>,
+    vertex_area: Vec<f64>,
+    /// Sums of the area-weighted face normals.
+    nacc: Vec<[f64; 3]>,
+    /// Sums of the interior angles.
+    angle_sum: Vec<f64>,
+    volume: f64,
+}
+
+fn face_pass(conn: &Connectivity, x: &[[f64; 3]]) -> FacePass {
+    let n = conn.n_vertices;
+    let nf = conn.faces.len();
+    let mut face_area = Vec::with_capacity(nf);
+    let mut face_normal = Vec::with_capacity(nf);
+    let mut face_grad = Vec::with_capacity(nf);
+    let mut quality = Vec::with_capacity(nf);
+    let mut vertex_area = vec![0.0; n];
+    let mut nacc = vec![[0.0; 3]; n];
+    let mut angle_sum = vec![0.0; n];
+    let mut volume = 0.0;
+    let o = x.first().copied().unwrap_or([0.0; 3]);
+    for f in &conn.faces {
+        let p = [x[f[0] as usize], x[f[1] as usize], x[f[2] as usize]];
+        let e = [sub(p[2], p[1]), sub(p[0], p[2]), sub(p[1], p[0])]; // e_k opposite corner k
+        let nn = cross(e[2], sub(p[2], p[0]));
+        let dbl = norm(nn);
+        let a = 0.5 * dbl;
+        let unit = if dbl > 0.0 { scale(nn, 1.0 / dbl) } else { [0.0; 3] };
+        let mut g = [[0.0; 3]; 3];
+        if dbl > 0.0 {
+            for k in 0..3 {
+                g[k] = scale(cross(unit, e[k]), 1.0 / dbl);
+            }
+        }
+        let l2: f64 = e.iter().map(|v| dot(*v, *v)).sum();
+        quality.push(if l2 > 0.0 { (4.0 * 3f64.sqrt() * a / l2).clamp(0.0, 1.0) } else { 0.0 });
+        // Interior angles: at corner k between the sides to k+1 and k+2,
+        // `atan2(|u × v|, u·v)` with `|u × v| = 2A` at every corner; the
+        // third is the rest of π (a planar triangle), so that the angle
+        // sums, and Gauss–Bonnet, are exact.
+        let angle = |k: usize| -> f64 { dbl.atan2(-dot(e[(k + 1) % 3], e[(k + 2) % 3])) };
+        let (a0, a1) = (angle(0), angle(1));
+        let angles = [a0, a1, (PI - a0 - a1).max(0.0)];
+        for k in 0..3 {
+            let i = f[k] as usize;
+            vertex_area[i] += a / 3.0;
+            nacc[i] = add(nacc[i], nn);
+            angle_sum[i] += angles[k];
+        }
+        volume += dot(sub(p[0], o), cross(sub(p[1], o), sub(p[2], o)));
+        face_area.push(a);
+        face_normal.push(unit);
+        face_grad.push(g);
+    }
+    FacePass { face_area, face_normal, face_grad, quality, vertex_area, nacc, angle_sum, volume: volume / 6.0 }
+}
+
+/// The stiffness, `W x`, and the edge lengths with their statistics.
+struct EdgePass {
+    w: CsrMatrix,
+    wx: Vec<[f64; 3]>,
+    edge_length: Vec<f64>,
+    mean_edge: f64,
+    short_edge: f64,
+}
+
+fn edge_pass(conn: &Connectivity, x: &[[f64; 3]]) -> Result<EdgePass, LabError> {
+    let w = conn
+        .assembly
+        .stiffness(x)
+        .ok_or_else(|| LabError::Internal("stiffness assembly size mismatch".into()))?;
+    let wx = w.mul_vec3(x);
+    let edge_length: Vec<f64> = conn.edges.iter().map(|&[a, b]| norm(sub(x[a as usize], x[b as usize]))).collect();
+    let mean_edge = edge_length.iter().sum::<f64>() / edge_length.len().max(1) as f64;
+    let short_edge = percentile(&edge_length, 0.05);
+    Ok(EdgePass { w, wx, edge_length, mean_edge, short_edge })
 }
 
 /// The `q`-quantile (0..1) of `values` by selection (NaN-free input).
