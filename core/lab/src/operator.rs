@@ -19,9 +19,13 @@
 //! preconditioned with `P` (two one-ring Cholesky solves per iteration,
 //! `𝒜` applied matrix-free as two one-ring products) to a relative residual
 //! of [`CG_TOLERANCE`]: the solution of the spec's system, at a fraction of
-//! the cost of factoring it. The x and y components are solved together
-//! (two interleaved columns) beside the z component, on two threads. One-ring factorisations reuse their symbolic
-//! analysis while the topology is unchanged.
+//! the cost of factoring it. The three components are solved in one run
+//! (interleaved columns: a triangular solve reads the factor once for all
+//! of them), starting from the better of the last velocity and its linear
+//! extrapolation. The one-ring factors are ordered for two-thread
+//! triangular solves (`Cholesky::factor_two_way`), the two factors of `P`
+//! are computed side by side, and they reuse their symbolic analysis while
+//! the topology is unchanged.
 
 use dynmesh_mesh::CsrMatrix;
 use dynmesh_spectral::{Cholesky, mass_plus_stiffness};
@@ -151,8 +155,20 @@ impl Preconditioner {
         } else {
             (beta.sqrt(), beta.sqrt())
         };
-        let sa = factor(reuse, &mass_plus_stiffness(op.w, op.mass, sxi, -a))?;
-        let sb = if a != b { Some(factor(Some(&sa), &mass_plus_stiffness(op.w, op.mass, sxi, -b))?) } else { None };
+        let (sa, sb) = if a == b {
+            (factor(reuse, &mass_plus_stiffness(op.w, op.mass, sxi, -a))?, None)
+        } else if let Some(prev) = reuse {
+            // Two numeric factorisations on one symbolic analysis, side by side.
+            let (sa, sb) = rayon::join(
+                || factor(Some(prev), &mass_plus_stiffness(op.w, op.mass, sxi, -a)),
+                || factor(Some(prev), &mass_plus_stiffness(op.w, op.mass, sxi, -b)),
+            );
+            (sa?, Some(sb?))
+        } else {
+            let sa = factor(None, &mass_plus_stiffness(op.w, op.mass, sxi, -a))?;
+            let sb = factor(Some(&sa), &mass_plus_stiffness(op.w, op.mass, sxi, -b))?;
+            (sa, Some(sb))
+        };
         Ok(Self { sa, sb, mass: op.mass.to_vec(), c1: op.c1, c2: op.c2 })
     }
 
@@ -176,26 +192,30 @@ impl Preconditioner {
 ///
 /// The preconditioner is refactored every [`PRECONDITIONER_AGE`] solves,
 /// when `Δt` or the stiffness coefficients change by more than
-/// [`COEFFICIENT_TOLERANCE`], and when the topology changes; in between, the kept factors of an
-/// earlier step still bound the condition number closely (measured: a few
-/// percent more iterations), and the conjugate gradients always solve the
-/// current `𝒜` to [`CG_TOLERANCE`]. The pressure response is used only for
-/// the change of the pressure from the previous step (the flux condition
-/// that fixes the pressure is met exactly with any response), so it is
-/// recomputed with the preconditioner.
+/// [`COEFFICIENT_TOLERANCE`], and when the topology changes; in between, the
+/// kept factors of an earlier step still bound the condition number
+/// closely, and the conjugate gradients always solve the current `𝒜` to
+/// [`CG_TOLERANCE`]. The pressure response is used only for the change of
+/// the pressure from the previous step (the flux condition that fixes the
+/// pressure is met exactly with any response), so it is recomputed with
+/// the preconditioner, in the same conjugate-gradient run as the velocity
+/// (six interleaved columns: a triangular solve costs about the same for
+/// one column as for six, its time going to reading the factor).
 #[derive(Debug, Default)]
 pub struct VelocitySolver {
     pre: Option<Preconditioner>,
-    pressure_response: Vec<f64>,
+    /// `V_p`, interleaved (x, y, z).
+    pressure_response: Vec<Lanes<3>>,
     age: usize,
-    /// The last velocity, columns (x, y) and z: the next solve's initial guess.
-    previous: (Vec<Lanes<2>>, Vec<Lanes<1>>),
+    /// The last two velocities, interleaved (x, y, z), newest first: the
+    /// next solve starts from the better (per column, by residual) of the
+    /// last one and their linear extrapolation.
+    previous: [Vec<Lanes<3>>; 2],
     /// One-ring factorisations so far.
     pub factorizations: u64,
     /// Solves so far.
     pub solves: u64,
-    /// Conjugate-gradient iterations so far (the larger of the two runs of
-    /// each solve).
+    /// Conjugate-gradient iterations so far.
     pub iterations: u64,
 }
 
@@ -211,7 +231,7 @@ impl VelocitySolver {
     pub fn invalidate(&mut self) {
         self.pre = None;
         self.pressure_response.clear();
-        self.previous = (Vec::new(), Vec::new());
+        self.previous = Default::default();
     }
 
     /// Solves `𝒜 V = b` for `b` (`n × 3`, column-major) and returns `V` and
@@ -234,44 +254,80 @@ impl VelocitySolver {
         }
         self.age += 1;
         let pre = self.pre.as_ref().ok_or_else(|| LabError::Internal("no preconditioner".into()))?;
-        // Two conjugate-gradient runs on the two cores: columns (x, y)
-        // interleaved, and z.
-        let solve3 = |src: &[f64], guess: Option<&(Vec<Lanes<2>>, Vec<Lanes<1>>)>| {
-            let xy: Vec<Lanes<2>> = (0..n).map(|i| [src[i], src[n + i]]).collect();
-            let z: Vec<Lanes<1>> = (0..n).map(|i| [src[2 * n + i]]).collect();
-            let (a, b) = rayon::join(
-                || pcg_lanes(op, pre, &xy, guess.map(|g| g.0.as_slice())),
-                || pcg_lanes(op, pre, &z, guess.map(|g| g.1.as_slice())),
-            );
-            let ((xy, i1), (z, i2)) = (a?, b?);
+        let interleave = |src: &[f64]| -> Vec<Lanes<3>> { (0..n).map(|i| [src[i], src[n + i], src[2 * n + i]]).collect() };
+        let columns = |lanes: &[Lanes<3>]| -> Vec<f64> {
             let mut v = vec![0.0; 3 * n];
-            for i in 0..n {
-                v[i] = xy[i][0];
-                v[n + i] = xy[i][1];
-                v[2 * n + i] = z[i][0];
+            for (i, l) in lanes.iter().enumerate() {
+                v[i] = l[0];
+                v[n + i] = l[1];
+                v[2 * n + i] = l[2];
             }
-            Ok::<_, LabError>((v, (xy, z), i1.max(i2)))
+            v
         };
-        let (v, lanes, it) = solve3(b, Some(&self.previous))?;
-        self.iterations += it as u64;
-        self.previous = lanes;
-        if fresh || self.pressure_response.len() != 3 * n {
-            let (vp, _, it) = solve3(mn, None)?;
+        let [last, before] = &self.previous;
+        let have_last = last.len() == n;
+        let extrapolated: Option<Vec<Lanes<3>>> = (have_last && before.len() == n)
+            .then(|| last.iter().zip(before).map(|(a, b)| std::array::from_fn(|c| 2.0 * a[c] - b[c])).collect());
+        let velocity = if fresh || self.pressure_response.len() != n {
+            // Velocity and pressure response in one run; a new preconditioner
+            // is worth trying as a start (`P⁻¹b` is exact when `P = 𝒜`).
+            let rhs: Vec<Lanes<6>> = interleave(b)
+                .iter()
+                .zip(interleave(mn))
+                .map(|(v, p)| [v[0], v[1], v[2], p[0], p[1], p[2]])
+                .collect();
+            let old_p = (self.pressure_response.len() == n).then_some(&self.pressure_response);
+            let join = |v: &[Lanes<3>]| -> Vec<Lanes<6>> {
+                (0..n)
+                    .map(|i| {
+                        let p = old_p.map_or([0.0; 3], |p| p[i]);
+                        [v[i][0], v[i][1], v[i][2], p[0], p[1], p[2]]
+                    })
+                    .collect()
+            };
+            let mut starts = Vec::new();
+            if have_last {
+                starts.push(join(last));
+            }
+            if let Some(e) = &extrapolated {
+                starts.push(join(e));
+            }
+            let (x, it) = pcg_lanes(op, pre, &rhs, &starts, true)?;
             self.iterations += it as u64;
-            self.pressure_response = vp;
-        }
-        Ok((v, self.pressure_response.clone()))
+            self.pressure_response = x.iter().map(|l| [l[3], l[4], l[5]]).collect();
+            x.iter().map(|l| [l[0], l[1], l[2]]).collect::<Vec<Lanes<3>>>()
+        } else {
+            let mut starts = Vec::new();
+            if have_last {
+                starts.push(last.clone());
+            }
+            if let Some(e) = extrapolated {
+                starts.push(e);
+            }
+            let (x, it) = pcg_lanes(op, pre, &interleave(b), &starts, starts.is_empty())?;
+            self.iterations += it as u64;
+            x
+        };
+        let v = columns(&velocity);
+        self.previous.swap(0, 1);
+        self.previous[0] = velocity;
+        Ok((v, columns(&self.pressure_response)))
     }
 }
 
 /// Preconditioned conjugate gradients on the interleaved columns (each
-/// column with its own step lengths), from `P⁻¹b`, until every column has
-/// `‖b − 𝒜x‖ ≤ CG_TOLERANCE ‖b‖`. Returns the solution and the iterations.
+/// column with its own step lengths) until every column has
+/// `‖b − 𝒜x‖ ≤ CG_TOLERANCE ‖b‖`. Each column starts from the candidate
+/// with the smallest residual among `starts` (the last solution and its
+/// linear extrapolation: velocities change smoothly from step to step) and,
+/// with `try_preconditioned`, `P⁻¹b`; from `P⁻¹b` when there is no other.
+/// Returns the solution and the iterations.
 fn pcg_lanes<const W: usize>(
     op: &StiffOperator<'_>,
     pre: &Preconditioner,
     b: &[Lanes<W>],
-    guess: Option<&[Lanes<W>]>,
+    starts: &[Vec<Lanes<W>>],
+    try_preconditioned: bool,
 ) -> Result<(Vec<Lanes<W>>, usize), LabError> {
     let mut scratch = Vec::new();
     let scratch = &mut scratch;
@@ -288,21 +344,43 @@ fn pcg_lanes<const W: usize>(
     let bn = dots(b, b).map(f64::sqrt);
     let mut t = vec![[0.0; W]; n];
     let mut ax = vec![[0.0; W]; n];
-    let residual_of = |x: &[Lanes<W>], ax: &mut Vec<Lanes<W>>, t: &mut Vec<Lanes<W>>| -> Vec<Lanes<W>> {
-        op.apply_lanes(x, ax, t);
+    let mut residual_of = |x: &[Lanes<W>]| -> Vec<Lanes<W>> {
+        op.apply_lanes(x, &mut ax, &mut t);
         b.iter().zip(ax.iter()).map(|(b, y)| std::array::from_fn(|c| b[c] - y[c])).collect()
     };
-    // Start from the caller's guess (the previous step's solution) when
-    // there is one, else from P⁻¹b.
-    let (mut x, mut r) = match guess.filter(|g| g.len() == n) {
-        Some(g) => (g.to_vec(), residual_of(g, &mut ax, &mut t)),
+    let mut best: Option<(Vec<Lanes<W>>, Vec<Lanes<W>>, Lanes<W>)> = None;
+    let mut consider = |x: Vec<Lanes<W>>, r: Vec<Lanes<W>>| match &mut best {
         None => {
-            let mut x = b.to_vec();
-            pre.apply(&mut x, scratch);
-            let r = residual_of(&x, &mut ax, &mut t);
-            (x, r)
+            let rn = dots(&r, &r);
+            best = Some((x, r, rn));
+        }
+        Some((bx, br, bn)) => {
+            let rn = dots(&r, &r);
+            for c in 0..W {
+                if rn[c] < bn[c] {
+                    bn[c] = rn[c];
+                    for i in 0..n {
+                        bx[i][c] = x[i][c];
+                        br[i][c] = r[i][c];
+                    }
+                }
+            }
         }
     };
+    for s in starts.iter().filter(|s| s.len() == n) {
+        let r = residual_of(s);
+        consider(s.clone(), r);
+    }
+    if try_preconditioned || !starts.iter().any(|s| s.len() == n) {
+        let mut x = b.to_vec();
+        pre.apply(&mut x, scratch);
+        let r = residual_of(&x);
+        consider(x, r);
+    }
+    let Some((mut x, mut r, _)) = best else {
+        return Err(LabError::Internal("no conjugate-gradient start".into()));
+    };
+    let mut t = vec![[0.0; W]; n];
     let done = |r: &[Lanes<W>]| -> bool {
         let rn = dots(r, r);
         (0..W).all(|c| rn[c].sqrt() <= CG_TOLERANCE * bn[c])
@@ -403,7 +481,7 @@ pub fn jacobi_cg(a: &CsrMatrix, b: &[f64], x: &mut [f64], tol: f64, max_iter: us
 pub fn factor(previous: Option<&Cholesky>, a: &CsrMatrix) -> Result<Cholesky, LabError> {
     let r = match previous {
         Some(c) => c.refactor(a),
-        None => Cholesky::factor(a),
+        None => Cholesky::factor_two_way(a),
     };
     r.map_err(|e| LabError::Solver(e.to_string()))
 }

@@ -372,6 +372,16 @@ impl Simulator {
     }
 
     fn step_with(&mut self, dt_cap: f64) -> Result<StepReport, LabError> {
+        if rayon::current_thread_index().is_some() {
+            return self.step_on_worker(dt_cap);
+        }
+        // The step forks often (geometry, ALE, factorisations, triangular
+        // solves); from a worker thread of the pool each fork is a cheap
+        // hand-off instead of a cross-thread injection.
+        rayon::join(|| self.step_on_worker(dt_cap), || ()).0
+    }
+
+    fn step_on_worker(&mut self, dt_cap: f64) -> Result<StepReport, LabError> {
         let n = self.conn.n_vertices;
         let mut clock = PhaseClock::start();
         let f = self.forces();
