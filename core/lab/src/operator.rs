@@ -34,6 +34,10 @@ use crate::LabError;
 
 /// Relative residual `‖b − 𝒜V‖ ≤ tol ‖b‖` of every column.
 pub const CG_TOLERANCE: f64 = 1e-8;
+/// A start vector whose part 𝒜-orthogonal to the earlier ones has less
+/// than this share of its squared 𝒜-norm adds nothing and is dropped.
+const GALERKIN_DROP: f64 = 1e-24;
+
 /// Iterations after which the solve is declared failed (the bound on the
 /// condition number makes ~15 the most ever needed at the tolerance).
 pub const MAX_CG_ITERATIONS: usize = 200;
@@ -207,10 +211,11 @@ pub struct VelocitySolver {
     /// `V_p`, interleaved (x, y, z).
     pressure_response: Vec<Lanes<3>>,
     age: usize,
-    /// The last two velocities, interleaved (x, y, z), newest first: the
-    /// next solve starts from the better (per column, by residual) of the
-    /// last one and their linear extrapolation.
-    previous: [Vec<Lanes<3>>; 2],
+    /// The last [`VELOCITY_HISTORY`] velocities, interleaved (x, y, z),
+    /// newest first: the next solve starts from the best combination of
+    /// them (the Galerkin solution in their span, at least as good as any
+    /// polynomial extrapolation of them).
+    previous: Vec<Vec<Lanes<3>>>,
     /// One-ring factorisations so far.
     pub factorizations: u64,
     /// Solves so far.
@@ -222,6 +227,9 @@ pub struct VelocitySolver {
 /// Relative change of `c₁` or `c₂` (a new `Δt`, a new largest tension)
 /// beyond which the preconditioner is rebuilt.
 pub const COEFFICIENT_TOLERANCE: f64 = 0.05;
+
+/// Velocities kept as the space of the next solve's start.
+pub const VELOCITY_HISTORY: usize = 4;
 
 /// Solves between refactorisations of the preconditioner.
 pub const PRECONDITIONER_AGE: usize = 20;
@@ -264,10 +272,7 @@ impl VelocitySolver {
             }
             v
         };
-        let [last, before] = &self.previous;
-        let have_last = last.len() == n;
-        let extrapolated: Option<Vec<Lanes<3>>> = (have_last && before.len() == n)
-            .then(|| last.iter().zip(before).map(|(a, b)| std::array::from_fn(|c| 2.0 * a[c] - b[c])).collect());
+        let guesses: Vec<&Vec<Lanes<3>>> = self.previous.iter().filter(|v| v.len() == n).collect();
         let velocity = if fresh || self.pressure_response.len() != n {
             // Velocity and pressure response in one run; a new preconditioner
             // is worth trying as a start (`P⁻¹b` is exact when `P = 𝒜`).
@@ -285,48 +290,36 @@ impl VelocitySolver {
                     })
                     .collect()
             };
-            let mut starts = Vec::new();
-            if have_last {
-                starts.push(join(last));
-            }
-            if let Some(e) = &extrapolated {
-                starts.push(join(e));
-            }
-            let (x, it) = pcg_lanes(op, pre, &rhs, &starts, true)?;
+            let basis: Vec<Vec<Lanes<6>>> = guesses.iter().map(|g| join(g)).collect();
+            let (x, it) = pcg_lanes(op, pre, &rhs, &basis, true)?;
             self.iterations += it as u64;
             self.pressure_response = x.iter().map(|l| [l[3], l[4], l[5]]).collect();
             x.iter().map(|l| [l[0], l[1], l[2]]).collect::<Vec<Lanes<3>>>()
         } else {
-            let mut starts = Vec::new();
-            if have_last {
-                starts.push(last.clone());
-            }
-            if let Some(e) = extrapolated {
-                starts.push(e);
-            }
-            let (x, it) = pcg_lanes(op, pre, &interleave(b), &starts, starts.is_empty())?;
+            let basis: Vec<Vec<Lanes<3>>> = guesses.into_iter().cloned().collect();
+            let (x, it) = pcg_lanes(op, pre, &interleave(b), &basis, false)?;
             self.iterations += it as u64;
             x
         };
         let v = columns(&velocity);
-        self.previous.swap(0, 1);
-        self.previous[0] = velocity;
+        self.previous.insert(0, velocity);
+        self.previous.truncate(VELOCITY_HISTORY);
         Ok((v, columns(&self.pressure_response)))
     }
 }
 
 /// Preconditioned conjugate gradients on the interleaved columns (each
 /// column with its own step lengths) until every column has
-/// `‖b − 𝒜x‖ ≤ CG_TOLERANCE ‖b‖`. Each column starts from the candidate
-/// with the smallest residual among `starts` (the last solution and its
-/// linear extrapolation: velocities change smoothly from step to step) and,
-/// with `try_preconditioned`, `P⁻¹b`; from `P⁻¹b` when there is no other.
+/// `‖b − 𝒜x‖ ≤ CG_TOLERANCE ‖b‖`. Each column starts from the Galerkin
+/// solution in the span of its columns of `basis` (the last solutions:
+/// velocities change smoothly from step to step) and, with
+/// `try_preconditioned` or an empty basis, of `P⁻¹b`.
 /// Returns the solution and the iterations.
 fn pcg_lanes<const W: usize>(
     op: &StiffOperator<'_>,
     pre: &Preconditioner,
     b: &[Lanes<W>],
-    starts: &[Vec<Lanes<W>>],
+    basis: &[Vec<Lanes<W>>],
     try_preconditioned: bool,
 ) -> Result<(Vec<Lanes<W>>, usize), LabError> {
     let mut scratch = Vec::new();
@@ -343,44 +336,53 @@ fn pcg_lanes<const W: usize>(
     };
     let bn = dots(b, b).map(f64::sqrt);
     let mut t = vec![[0.0; W]; n];
-    let mut ax = vec![[0.0; W]; n];
-    let mut residual_of = |x: &[Lanes<W>]| -> Vec<Lanes<W>> {
-        op.apply_lanes(x, &mut ax, &mut t);
-        b.iter().zip(ax.iter()).map(|(b, y)| std::array::from_fn(|c| b[c] - y[c])).collect()
-    };
-    let mut best: Option<(Vec<Lanes<W>>, Vec<Lanes<W>>, Lanes<W>)> = None;
-    let mut consider = |x: Vec<Lanes<W>>, r: Vec<Lanes<W>>| match &mut best {
-        None => {
-            let rn = dots(&r, &r);
-            best = Some((x, r, rn));
-        }
-        Some((bx, br, bn)) => {
-            let rn = dots(&r, &r);
-            for c in 0..W {
-                if rn[c] < bn[c] {
-                    bn[c] = rn[c];
-                    for i in 0..n {
-                        bx[i][c] = x[i][c];
-                        br[i][c] = r[i][c];
-                    }
+    // The start: the Galerkin solution in the span of the basis (per
+    // column: the 𝒜-orthogonal projection of the solution on it), built by
+    // modified Gram–Schmidt in the 𝒜 inner product; a vector that adds
+    // nothing new to a column (nearly in the span already) is dropped there.
+    let mut basis: Vec<Vec<Lanes<W>>> = basis.iter().filter(|v| v.len() == n).cloned().collect();
+    if try_preconditioned || basis.is_empty() {
+        let mut x = b.to_vec();
+        pre.apply(&mut x, scratch);
+        basis.push(x);
+    }
+    let mut x = vec![[0.0; W]; n];
+    let mut r = b.to_vec();
+    let mut q_prev: Vec<(Vec<Lanes<W>>, Vec<Lanes<W>>)> = Vec::with_capacity(basis.len());
+    for mut u in basis {
+        let mut au = vec![[0.0; W]; n];
+        op.apply_lanes(&u, &mut au, &mut t);
+        let start_norm = dots(&u, &au);
+        for (q, aq) in &q_prev {
+            let beta = dots(q, &au);
+            for i in 0..n {
+                for c in 0..W {
+                    u[i][c] -= beta[c] * q[i][c];
+                    au[i][c] -= beta[c] * aq[i][c];
                 }
             }
         }
-    };
-    for s in starts.iter().filter(|s| s.len() == n) {
-        let r = residual_of(s);
-        consider(s.clone(), r);
+        let norm2 = dots(&u, &au);
+        let inv: Lanes<W> = std::array::from_fn(|c| {
+            if norm2[c] > GALERKIN_DROP * start_norm[c] && norm2[c].is_finite() { 1.0 / norm2[c].sqrt() } else { 0.0 }
+        });
+        for i in 0..n {
+            for c in 0..W {
+                u[i][c] *= inv[c];
+                au[i][c] *= inv[c];
+            }
+        }
+        // x += (qᵀ r) q keeps r = b − 𝒜x (q is 𝒜-orthogonal to the earlier ones).
+        let coef = dots(&u, &r);
+        for i in 0..n {
+            for c in 0..W {
+                x[i][c] += coef[c] * u[i][c];
+                r[i][c] -= coef[c] * au[i][c];
+            }
+        }
+        q_prev.push((u, au));
     }
-    if try_preconditioned || !starts.iter().any(|s| s.len() == n) {
-        let mut x = b.to_vec();
-        pre.apply(&mut x, scratch);
-        let r = residual_of(&x);
-        consider(x, r);
-    }
-    let Some((mut x, mut r, _)) = best else {
-        return Err(LabError::Internal("no conjugate-gradient start".into()));
-    };
-    let mut t = vec![[0.0; W]; n];
+    drop(q_prev);
     let done = |r: &[Lanes<W>]| -> bool {
         let rn = dots(r, r);
         (0..W).all(|c| rn[c].sqrt() <= CG_TOLERANCE * bn[c])
@@ -522,6 +524,38 @@ mod tests {
             let e: f64 = (0..n).map(|k| a[i][k] * x[k]).sum();
             assert!((y[i] - e).abs() < 1e-12, "row {i}");
         }
+    }
+
+    #[test]
+    fn a_solution_in_the_span_of_the_last_ones_needs_no_iteration() {
+        // Velocities quadratic in the step index: from the fourth solve on,
+        // the exact solution is in the span of the last velocities, and the
+        // Galerkin start finds it (up to the tolerance of the earlier
+        // solves, which can cost the fourth one an iteration).
+        let m = icosphere(3, 1.0);
+        let (w, mass) = laplacian_and_mass(&m);
+        let n = mass.len();
+        let op = StiffOperator { w: &w, mass: &mass, xi: 1.0, c1: -0.01, c2: 3e-4 };
+        let mn: Vec<f64> = (0..3 * n).map(|i| mass[i % n]).collect();
+        let field = |k: f64| -> Vec<f64> {
+            (0..3 * n).map(|i| (0.3 * i as f64).sin() + k * (0.7 * i as f64).cos() + k * k * 0.01 * (i % 5) as f64).collect()
+        };
+        let mut s = VelocitySolver::default();
+        let mut iterations = Vec::new();
+        for k in 0..6 {
+            let v = field(k as f64);
+            let mut b = vec![0.0; 3 * n];
+            for c in 0..3 {
+                op.apply(&v[c * n..(c + 1) * n], &mut b[c * n..(c + 1) * n]);
+            }
+            let before = s.iterations;
+            let (x, _) = s.solve(&op, &b, &mn).unwrap();
+            iterations.push(s.iterations - before);
+            let err = x.iter().zip(&v).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+            assert!(err < 1e-6, "solve {k}: error {err:e}");
+        }
+        assert!(iterations[0] > 0, "{iterations:?}");
+        assert!(iterations[3] <= 1 && iterations[4..].iter().all(|&i| i == 0), "{iterations:?}");
     }
 
     #[test]
