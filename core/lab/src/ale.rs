@@ -26,11 +26,12 @@ use dynmesh_mesh::vec3::{add, dot, scale, sub};
 
 use crate::LabError;
 use crate::geometry::{Connectivity, Geometry};
-use crate::simulator::Simulator;
+use crate::simulator::{Simulator, State};
 
 /// Applies the regularisation passes to the simulator's state; returns how
-/// many passes ran.
-pub fn regularize(sim: &mut Simulator) -> Result<usize, LabError> {
+/// many passes ran. `first_done` says that the caller already ran the
+/// first pass (the simulator runs it beside the regulator update).
+pub fn regularize(sim: &mut Simulator, first_done: bool) -> Result<usize, LabError> {
     let (state, conn, geom, config) = sim.parts_mut();
     let lambda = config.regularize_mesh;
     if lambda <= 0.0 {
@@ -38,47 +39,71 @@ pub fn regularize(sim: &mut Simulator) -> Result<usize, LabError> {
     }
     let max_passes = config.max_regularize_passes.max(1);
     let threshold = config.quality_threshold;
-    let mut passes = 0;
+    let mut passes = usize::from(first_done);
     loop {
         let min_q = geom.quality.iter().cloned().fold(f64::INFINITY, f64::min);
         if passes >= 1 && (min_q >= threshold || passes >= max_passes) {
             break;
         }
-        let u = tangential_smoothing(conn, geom, &state.positions, lambda);
-        // A tangential step leaves a curved surface by `½ κ_n |u|²` (outward
-        // on a convex surface); it is taken back along the normal with the
-        // mean curvature as the normal curvature, so that the regularisation
-        // moves vertices within the surface to second order.
-        let new_x: Vec<[f64; 3]> = state
-            .positions
+        let pass = Pass::plan(conn, geom, &state.positions, lambda);
+        let before = geom.integral(&state.c);
+        let geom_old: &Geometry = geom;
+        let conn_ref: &Connectivity = conn;
+        // The new geometry and the transport of the carried fields (which
+        // reads the old one) run side by side.
+        let (g_new, strain) =
+            rayon::join(|| Geometry::new(conn_ref, &pass.new_x), || pass.transport(conn_ref, geom_old, state));
+        let g_new = g_new?;
+        pass.finish(state, geom, g_new, strain, before);
+        passes += 1;
+    }
+    Ok(passes)
+}
+
+/// One regularisation pass: the tangential displacement of every vertex
+/// and the new positions.
+#[derive(Debug)]
+pub struct Pass {
+    u: Vec<[f64; 3]>,
+    /// The positions after the pass.
+    pub new_x: Vec<[f64; 3]>,
+}
+
+impl Pass {
+    /// Plans a pass on the current geometry. A tangential step leaves a
+    /// curved surface by `½ κ_n |u|²` (outward on a convex surface); it is
+    /// taken back along the normal with the mean curvature as the normal
+    /// curvature, so that the regularisation moves vertices within the
+    /// surface to second order.
+    pub fn plan(conn: &Connectivity, geom: &Geometry, x: &[[f64; 3]], lambda: f64) -> Self {
+        let u = tangential_smoothing(conn, geom, x, lambda);
+        let new_x = x
             .iter()
             .zip(&u)
             .zip(geom.vertex_normal.iter().zip(&geom.mean_curvature))
             .map(|((x, d), (nn, h))| add(add(*x, *d), scale(*nn, -0.5 * h * dot(*d, *d))))
             .collect();
-        let before = geom.integral(&state.c);
-        // The new geometry and the transport of the carried fields (which
-        // reads the old one) run side by side.
-        let geom_old: &Geometry = geom;
-        let conn_ref: &Connectivity = conn;
-        let (c, c_eq, c0) = (&mut state.c, &mut state.c_eq, &mut state.c0_field);
-        let (g_new, strain) = rayon::join(
-            || Geometry::new(conn_ref, &new_x),
-            || {
-                transport(conn_ref, geom_old, &u, c);
-                transport(conn_ref, geom_old, &u, c_eq);
-                // Carry the curvature strain C0 − 2H, as the rest lengths
-                // carry ℓ/ℓ0: the mesh motion moves no material and must
-                // not create bending stress.
-                c0.as_ref().map(|c0| {
-                    let mut strain: Vec<f64> =
-                        c0.iter().zip(&geom_old.mean_curvature).map(|(c, h)| c - 2.0 * h).collect();
-                    transport(conn_ref, geom_old, &u, &mut strain);
-                    strain
-                })
-            },
-        );
-        let g_new = g_new?;
+        Self { u, new_x }
+    }
+
+    /// Transports `c` and `c_eq` on the old geometry, and returns the
+    /// transported curvature strain `C0 − 2H` when there is a `C0` field
+    /// (the rest lengths carry `ℓ/ℓ0` the same way: the mesh motion moves
+    /// no material and must not create bending stress).
+    pub fn transport(&self, conn: &Connectivity, geom: &Geometry, state: &mut State) -> Option<Vec<f64>> {
+        transport(conn, geom, &self.u, &mut state.c);
+        transport(conn, geom, &self.u, &mut state.c_eq);
+        state.c0_field.as_ref().map(|c0| {
+            let mut strain: Vec<f64> = c0.iter().zip(&geom.mean_curvature).map(|(c, h)| c - 2.0 * h).collect();
+            transport(conn, geom, &self.u, &mut strain);
+            strain
+        })
+    }
+
+    /// Moves the state to the new positions and geometry: `C0` from the
+    /// transported strain, `∫ c dA` restored to `before` by a uniform
+    /// factor, the rest lengths and areas scaled with the mesh.
+    pub fn finish(self, state: &mut State, geom: &mut Geometry, g_new: Geometry, strain: Option<Vec<f64>>, before: f64) {
         if let (Some(c0), Some(strain)) = (state.c0_field.as_mut(), strain) {
             for ((c, s), h) in c0.iter_mut().zip(&strain).zip(&g_new.mean_curvature) {
                 *c = 2.0 * h + s;
@@ -101,11 +126,9 @@ pub fn regularize(sim: &mut Simulator) -> Result<usize, LabError> {
                 *a0 *= a_new / a_old;
             }
         }
-        state.positions = new_x;
+        state.positions = self.new_x;
         *geom = g_new;
-        passes += 1;
     }
-    Ok(passes)
 }
 
 /// `u_i = λ (mean of the neighbours − X_i)`, minus its normal part.

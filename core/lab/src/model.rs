@@ -86,75 +86,88 @@ pub fn forces(p: &ConstitutiveParams, conn: &Connectivity, g: &Geometry, m: &Mat
         bend_arg[i] = 2.0 * ke[i] * h - b[i];
         zp_arg[i] = 2.0 * p.zeta_prime * ph * h;
     }
-    let lap = g.laplacian(&bend_arg);
-    let mut normal = vec![0.0; n];
-    for i in 0..n {
-        let h = g.mean_curvature[i];
-        let k = g.gaussian_curvature[i];
-        let dev = h * h - k;
-        normal[i] = lap[i] + 4.0 * ke[i] * h * dev + 2.0 * b[i] * k - 2.0 * s[i] * h
-            - 4.0 * p.zeta_prime * phi[i] * h * h
-            - 4.0 * p.zeta_tilde * phi[i] * dev;
-    }
-    // Tangential part: only the gradients that are not identically zero.
-    let mut tangential = vec![[0.0; 3]; n];
-    let uniform = |f: &[f64]| f.iter().all(|&v| v == f[0]);
-    let add_grad = |f: &[f64], weight: &dyn Fn(usize) -> f64, tangential: &mut Vec<[f64; 3]>| {
-        if f.is_empty() || uniform(f) {
-            return;
-        }
-        let gr = g.gradient(conn, f);
+    // The normal part with the elastic shell, and the tangential part, are
+    // independent: side by side.
+    let normal_part = || {
+        let lap = g.laplacian(&bend_arg);
+        let mut normal = vec![0.0; n];
         for i in 0..n {
-            tangential[i] = add(tangential[i], scale(gr[i], weight(i)));
+            let h = g.mean_curvature[i];
+            let k = g.gaussian_curvature[i];
+            let dev = h * h - k;
+            normal[i] = lap[i] + 4.0 * ke[i] * h * dev + 2.0 * b[i] * k - 2.0 * s[i] * h
+                - 4.0 * p.zeta_prime * phi[i] * h * h
+                - 4.0 * p.zeta_tilde * phi[i] * dev;
         }
+        // Elastic shell (vertex forces).
+        let shear = (p.e_shear > 0.0 && m.rest_length.len() == conn.edges.len()).then(|| {
+            let mut fv = vec![[0.0; 3]; n];
+            for (e, &[a, bb]) in conn.edges.iter().enumerate() {
+                let d = sub(x[bb as usize], x[a as usize]);
+                let l = norm(d);
+                if l <= 0.0 {
+                    continue;
+                }
+                let f = scale(d, p.e_shear * (l - m.rest_length[e]) / l);
+                fv[a as usize] = add(fv[a as usize], f);
+                fv[bb as usize] = sub(fv[bb as usize], f);
+            }
+            fv
+        });
+        let areal = (p.e_area > 0.0 && m.rest_area.len() == conn.n_faces()).then(|| {
+            let mut fv = vec![[0.0; 3]; n];
+            for (fi, f) in conn.faces.iter().enumerate() {
+                let a0 = m.rest_area[fi];
+                if a0 <= 0.0 {
+                    continue;
+                }
+                let coef = -p.e_area * (g.face_area[fi] - a0) / a0 * g.face_area[fi];
+                for k in 0..3 {
+                    let i = f[k] as usize;
+                    fv[i] = add(fv[i], scale(g.face_grad[fi][k], coef));
+                }
+            }
+            fv
+        });
+        (normal, shear, areal)
     };
-    let h = &g.mean_curvature;
-    // ∇s − 2H∇b with s = γ_H + ζφ + ½κC0² + k_A(…) and b = κC0 − ζ_cφ, the
-    // C0 parts written with the chain rule, ∇(½κC0²) − 2Hκ∇C0 =
-    // κ(C0 − 2H)∇C0, so that a shell whose C0 is its own 2H is exactly
-    // force-free (a discrete gradient has no product rule).
-    add_grad(&phi, &|i| p.zeta + 2.0 * h[i] * p.zeta_c, &mut tangential);
-    if let Some(c0) = m.c0_field {
-        add_grad(c0, &|i| kappa * (c0[i] - 2.0 * h[i]), &mut tangential);
-    }
-    add_grad(&ke, &|i| 2.0 * h[i] * h[i], &mut tangential);
-    if p.zeta_prime != 0.0 {
-        add_grad(&zp_arg, &|_| 1.0, &mut tangential);
-    }
-    if p.zeta_tilde != 0.0 {
-        add_grad(h, &|i| 2.0 * p.zeta_tilde * phi[i], &mut tangential);
-    }
+    let tangential_part = || {
+        // Tangential part: only the gradients that are not identically zero.
+        let mut tangential = vec![[0.0; 3]; n];
+        let uniform = |f: &[f64]| f.iter().all(|&v| v == f[0]);
+        let add_grad = |f: &[f64], weight: &dyn Fn(usize) -> f64, tangential: &mut Vec<[f64; 3]>| {
+            if f.is_empty() || uniform(f) {
+                return;
+            }
+            let gr = g.gradient(conn, f);
+            for i in 0..n {
+                tangential[i] = add(tangential[i], scale(gr[i], weight(i)));
+            }
+        };
+        let h = &g.mean_curvature;
+        // ∇s − 2H∇b with s = γ_H + ζφ + ½κC0² + k_A(…) and b = κC0 − ζ_cφ, the
+        // C0 parts written with the chain rule, ∇(½κC0²) − 2Hκ∇C0 =
+        // κ(C0 − 2H)∇C0, so that a shell whose C0 is its own 2H is exactly
+        // force-free (a discrete gradient has no product rule).
+        add_grad(&phi, &|i| p.zeta + 2.0 * h[i] * p.zeta_c, &mut tangential);
+        if let Some(c0) = m.c0_field {
+            add_grad(c0, &|i| kappa * (c0[i] - 2.0 * h[i]), &mut tangential);
+        }
+        add_grad(&ke, &|i| 2.0 * h[i] * h[i], &mut tangential);
+        if p.zeta_prime != 0.0 {
+            add_grad(&zp_arg, &|_| 1.0, &mut tangential);
+        }
+        if p.zeta_tilde != 0.0 {
+            add_grad(h, &|i| 2.0 * p.zeta_tilde * phi[i], &mut tangential);
+        }
+        tangential
+    };
+    let ((normal, shear, areal), tangential) = rayon::join(normal_part, tangential_part);
     let mut total: Vec<[f64; 3]> =
         (0..n).map(|i| add(scale(g.vertex_normal[i], normal[i]), tangential[i])).collect();
-    // Elastic shell (vertex forces → densities).
-    if p.e_shear > 0.0 && m.rest_length.len() == conn.edges.len() {
-        let mut fv = vec![[0.0; 3]; n];
-        for (e, &[a, bb]) in conn.edges.iter().enumerate() {
-            let d = sub(x[bb as usize], x[a as usize]);
-            let l = norm(d);
-            if l <= 0.0 {
-                continue;
-            }
-            let f = scale(d, p.e_shear * (l - m.rest_length[e]) / l);
-            fv[a as usize] = add(fv[a as usize], f);
-            fv[bb as usize] = sub(fv[bb as usize], f);
-        }
-        add_density(&mut total, &fv, &g.vertex_area);
-    }
-    if p.e_area > 0.0 && m.rest_area.len() == conn.n_faces() {
-        let mut fv = vec![[0.0; 3]; n];
-        for (fi, f) in conn.faces.iter().enumerate() {
-            let a0 = m.rest_area[fi];
-            if a0 <= 0.0 {
-                continue;
-            }
-            let coef = -p.e_area * (g.face_area[fi] - a0) / a0 * g.face_area[fi];
-            for k in 0..3 {
-                let i = f[k] as usize;
-                fv[i] = add(fv[i], scale(g.face_grad[fi][k], coef));
-            }
-        }
-        add_density(&mut total, &fv, &g.vertex_area);
+    // Elastic vertex forces → densities.
+    for fv in [shear, areal].iter().flatten() {
+        add_density(&mut total, fv, &g.vertex_area);
     }
     let s_max = s.iter().fold(0.0f64, |a, &v| a.max(v));
     let kappa_max = ke.iter().fold(0.0f64, |a, &v| a.max(v));

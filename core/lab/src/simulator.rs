@@ -490,32 +490,32 @@ impl Simulator {
         }
         self.geom = g_new;
         clock.lap(&mut self.timings.geometry);
-        self.diffuse(dt)?;
-        if self.params.k_turn > 0.0 {
-            let decay = (-self.params.k_turn * dt).exp();
-            for (c, &ceq) in self.state.c.iter_mut().zip(&self.state.c_eq) {
-                *c = (ceq + (*c - ceq) * decay).max(0.0);
-            }
-        }
-        // Maxwell remodelling of the reference toward the current shape.
-        if self.params.tau_remodel.is_finite() {
-            let r = (-dt / self.params.tau_remodel).exp();
-            for (l0, &l) in self.state.rest_length.iter_mut().zip(&self.geom.edge_length) {
-                *l0 = l + (*l0 - l) * r;
-            }
-            for (a0, &a) in self.state.rest_area.iter_mut().zip(&self.geom.face_area) {
-                *a0 = a + (*a0 - a) * r;
-            }
-            if let Some(c0) = self.state.c0_field.as_mut() {
-                for (c, &h) in c0.iter_mut().zip(&self.geom.mean_curvature) {
-                    *c = 2.0 * h + (*c - 2.0 * h) * r;
-                }
-            }
-        }
+        // The regulator update (diffusion, turnover, remodelling) runs beside
+        // the new geometry of the first ALE pass, which does not read it.
+        let lambda = self.config.regularize_mesh;
+        let first_pass = if lambda > 0.0 {
+            let pass = ale::Pass::plan(&self.conn, &self.geom, &self.state.positions, lambda);
+            let (conn, geom, state, params, diffusion) =
+                (&self.conn, &self.geom, &mut self.state, &self.params, &mut self.diffusion);
+            let (g_pass, rest) = rayon::join(
+                || Geometry::new(conn, &pass.new_x),
+                || -> Result<_, LabError> {
+                    regulate(params, geom, state, diffusion, dt)?;
+                    let before = geom.integral(&state.c);
+                    Ok((pass.transport(conn, geom, state), before))
+                },
+            );
+            let (strain, before) = rest?;
+            pass.finish(&mut self.state, &mut self.geom, g_pass?, strain, before);
+            true
+        } else {
+            regulate(&self.params, &self.geom, &mut self.state, &mut self.diffusion, dt)?;
+            clock.lap(&mut self.timings.regulator);
+            false
+        };
         self.state.time += dt;
         self.state.step += 1;
-        clock.lap(&mut self.timings.regulator);
-        let ale_passes = ale::regularize(self)?;
+        let ale_passes = ale::regularize(self, first_pass)?;
         clock.lap(&mut self.timings.ale);
         let mut refined = 0;
         if self.config.refine_ratio > 0.0 && self.state.step.is_multiple_of(self.config.refine_every as u64) {
@@ -547,27 +547,6 @@ impl Simulator {
         self.last_dt = dt;
         self.timings.steps += 1;
         Ok(StepReport { dt, time: self.state.time, resolves, ale_passes, refined, max_speed })
-    }
-
-    /// Implicit, mass-conserving diffusion `(M − Δt D W) c⁺ = M c`.
-    fn diffuse(&mut self, dt: f64) -> Result<(), LabError> {
-        let d = self.params.d_chem;
-        if d <= 0.0 {
-            return Ok(());
-        }
-        let a = mass_plus_stiffness(&self.geom.w, &self.geom.vertex_area, 1.0, -dt * d);
-        let b: Vec<f64> = self.state.c.iter().zip(&self.geom.vertex_area).map(|(c, a)| c * a).collect();
-        let mut x = self.state.c.clone();
-        if operator::jacobi_cg(&a, &b, &mut x, DIFFUSION_TOLERANCE, 200).is_none() {
-            let chol = operator::factor(self.diffusion.as_ref(), &a)?;
-            x.copy_from_slice(&b);
-            chol.solve_in_place(&mut x);
-            self.diffusion = Some(chol);
-        }
-        for (c, v) in self.state.c.iter_mut().zip(x) {
-            *c = v.max(0.0);
-        }
-        Ok(())
     }
 
     /// The stop diagnostic: mesh quality and what to try.
@@ -632,9 +611,10 @@ pub struct PhaseTimings {
     pub solve: f64,
     /// Material move and the geometry of the moved surface.
     pub geometry: f64,
-    /// Dilution, diffusion, turnover, remodelling.
+    /// Diffusion, turnover, remodelling, when no ALE pass runs (with ALE
+    /// they run beside its first pass and count there).
     pub regulator: f64,
-    /// ALE regularisation.
+    /// ALE regularisation (and, beside its first pass, the regulator update).
     pub ale: f64,
     /// Adaptive refinement.
     pub refine: f64,
@@ -666,6 +646,55 @@ impl PhaseClock {
         *into += (now - self.0).as_secs_f64();
         self.0 = now;
     }
+}
+
+/// The regulator update of a step on the moved geometry: implicit,
+/// mass-conserving diffusion `(M − Δt D W) c⁺ = M c`, exact linear
+/// turnover toward `c_eq`, and Maxwell remodelling of the reference
+/// (rest lengths, rest areas, `C0`) toward the current shape.
+fn regulate(
+    params: &ConstitutiveParams,
+    geom: &Geometry,
+    state: &mut State,
+    diffusion: &mut Option<Cholesky>,
+    dt: f64,
+) -> Result<(), LabError> {
+    let d = params.d_chem;
+    if d > 0.0 {
+        let a = mass_plus_stiffness(&geom.w, &geom.vertex_area, 1.0, -dt * d);
+        let b: Vec<f64> = state.c.iter().zip(&geom.vertex_area).map(|(c, a)| c * a).collect();
+        let mut x = state.c.clone();
+        if operator::jacobi_cg(&a, &b, &mut x, DIFFUSION_TOLERANCE, 200).is_none() {
+            let chol = operator::factor(diffusion.as_ref(), &a)?;
+            x.copy_from_slice(&b);
+            chol.solve_in_place(&mut x);
+            *diffusion = Some(chol);
+        }
+        for (c, v) in state.c.iter_mut().zip(x) {
+            *c = v.max(0.0);
+        }
+    }
+    if params.k_turn > 0.0 {
+        let decay = (-params.k_turn * dt).exp();
+        for (c, &ceq) in state.c.iter_mut().zip(&state.c_eq) {
+            *c = (ceq + (*c - ceq) * decay).max(0.0);
+        }
+    }
+    if params.tau_remodel.is_finite() {
+        let r = (-dt / params.tau_remodel).exp();
+        for (l0, &l) in state.rest_length.iter_mut().zip(&geom.edge_length) {
+            *l0 = l + (*l0 - l) * r;
+        }
+        for (a0, &a) in state.rest_area.iter_mut().zip(&geom.face_area) {
+            *a0 = a + (*a0 - a) * r;
+        }
+        if let Some(c0) = state.c0_field.as_mut() {
+            for (c, &h) in c0.iter_mut().zip(&geom.mean_curvature) {
+                *c = 2.0 * h + (*c - 2.0 * h) * r;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Area-weighted centroid of the vertices.

@@ -104,7 +104,7 @@ fn ale_conserves_the_amount_of_every_surface_density() {
         sim.step().expect("step");
     }
     let before = sim.geometry().integral(&sim.state().c);
-    let passes = ale::regularize(&mut sim).expect("ale");
+    let passes = ale::regularize(&mut sim, false).expect("ale");
     assert!(passes >= 1);
     let after = sim.geometry().integral(&sim.state().c);
     assert!(((after - before) / before).abs() < 1e-12, "∫c dA {before} → {after}");
