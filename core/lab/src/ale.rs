@@ -54,7 +54,8 @@ pub fn regularize(sim: &mut Simulator, first_done: bool) -> Result<usize, LabErr
         let (g_new, strain) =
             rayon::join(|| Geometry::new(conn_ref, &pass.new_x), || pass.transport(conn_ref, geom_old, state));
         let g_new = g_new?;
-        pass.finish(state, geom, g_new, strain, before);
+        pass.finish(state, geom, &g_new, strain, before);
+        *geom = g_new;
         passes += 1;
     }
     Ok(passes)
@@ -100,10 +101,11 @@ impl Pass {
         })
     }
 
-    /// Moves the state to the new positions and geometry: `C0` from the
-    /// transported strain, `∫ c dA` restored to `before` by a uniform
-    /// factor, the rest lengths and areas scaled with the mesh.
-    pub fn finish(self, state: &mut State, geom: &mut Geometry, g_new: Geometry, strain: Option<Vec<f64>>, before: f64) {
+    /// Moves the state from the geometry `geom` to the new positions, whose
+    /// geometry is `g_new`: `C0` from the transported strain, `∫ c dA`
+    /// restored to `before` by a uniform factor, the rest lengths and areas
+    /// scaled with the mesh.
+    pub fn finish(self, state: &mut State, geom: &Geometry, g_new: &Geometry, strain: Option<Vec<f64>>, before: f64) {
         if let (Some(c0), Some(strain)) = (state.c0_field.as_mut(), strain) {
             for ((c, s), h) in c0.iter_mut().zip(&strain).zip(&g_new.mean_curvature) {
                 *c = 2.0 * h + s;
@@ -127,7 +129,6 @@ impl Pass {
             }
         }
         state.positions = self.new_x;
-        *geom = g_new;
     }
 }
 

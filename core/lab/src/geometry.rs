@@ -128,13 +128,25 @@ pub struct Geometry {
 impl Geometry {
     /// Computes everything for positions `x` on `conn`.
     pub fn new(conn: &Connectivity, x: &[[f64; 3]]) -> Result<Self, LabError> {
+        Self::build(conn, x, true)
+    }
+
+    /// The geometry of an intermediate state (the moved surface before the
+    /// ALE pass): everything but the interior angles, so
+    /// `gaussian_curvature` and `quality` are empty and `volume` and
+    /// `short_edge` are NaN.
+    pub(crate) fn intermediate(conn: &Connectivity, x: &[[f64; 3]]) -> Result<Self, LabError> {
+        Self::build(conn, x, false)
+    }
+
+    fn build(conn: &Connectivity, x: &[[f64; 3]], complete: bool) -> Result<Self, LabError> {
         let n = conn.n_vertices;
         if x.len() != n {
             return Err(LabError::Internal(format!("{} positions for {} vertices", x.len(), n)));
         }
         // The face loop and the stiffness/edge part are independent: they
         // run side by side on two threads.
-        let (faces, edges) = rayon::join(|| face_pass(conn, x), || edge_pass(conn, x));
+        let (faces, edges) = rayon::join(|| face_pass(conn, x, complete), || edge_pass(conn, x, complete));
         let FacePass { face_area, face_normal, face_grad, quality, vertex_area, nacc, angle_sum, volume } = faces;
         let EdgePass { w, wx, edge_length, mean_edge, short_edge } = edges?;
         let vertex_normal: Vec<[f64; 3]> = nacc
@@ -145,11 +157,13 @@ impl Geometry {
             })
             .collect();
         let mut mean_curvature = vec![0.0; n];
-        let mut gaussian_curvature = vec![0.0; n];
+        let mut gaussian_curvature = vec![0.0; if complete { n } else { 0 }];
         for i in 0..n {
             if vertex_area[i] > 0.0 {
                 mean_curvature[i] = -0.5 * dot(wx[i], vertex_normal[i]) / vertex_area[i];
-                gaussian_curvature[i] = (2.0 * PI - angle_sum[i]) / vertex_area[i];
+                if complete {
+                    gaussian_curvature[i] = (2.0 * PI - angle_sum[i]) / vertex_area[i];
+                }
             }
         }
         let area = face_area.iter().sum();
@@ -236,16 +250,17 @@ struct FacePass {
     volume: f64,
 }
 
-fn face_pass(conn: &Connectivity, x: &[[f64; 3]]) -> FacePass {
+/// Without `angles`: no quality, angle sums or volume (empty, NaN).
+fn face_pass(conn: &Connectivity, x: &[[f64; 3]], angles: bool) -> FacePass {
     let n = conn.n_vertices;
     let nf = conn.faces.len();
     let mut face_area = Vec::with_capacity(nf);
     let mut face_normal = Vec::with_capacity(nf);
     let mut face_grad = Vec::with_capacity(nf);
-    let mut quality = Vec::with_capacity(nf);
+    let mut quality = Vec::with_capacity(if angles { nf } else { 0 });
     let mut vertex_area = vec![0.0; n];
     let mut nacc = vec![[0.0; 3]; n];
-    let mut angle_sum = vec![0.0; n];
+    let mut angle_sum = vec![0.0; if angles { n } else { 0 }];
     let mut volume = 0.0;
     let o = x.first().copied().unwrap_or([0.0; 3]);
     for f in &conn.faces {
@@ -261,27 +276,31 @@ fn face_pass(conn: &Connectivity, x: &[[f64; 3]]) -> FacePass {
                 g[k] = scale(cross(unit, e[k]), 1.0 / dbl);
             }
         }
-        let l2: f64 = e.iter().map(|v| dot(*v, *v)).sum();
-        quality.push(if l2 > 0.0 { (4.0 * 3f64.sqrt() * a / l2).clamp(0.0, 1.0) } else { 0.0 });
-        // Interior angles: at corner k between the sides to k+1 and k+2,
-        // `atan2(|u × v|, u·v)` with `|u × v| = 2A` at every corner; the
-        // third is the rest of π (a planar triangle), so that the angle
-        // sums, and Gauss–Bonnet, are exact.
-        let angle = |k: usize| -> f64 { dbl.atan2(-dot(e[(k + 1) % 3], e[(k + 2) % 3])) };
-        let (a0, a1) = (angle(0), angle(1));
-        let angles = [a0, a1, (PI - a0 - a1).max(0.0)];
-        for k in 0..3 {
-            let i = f[k] as usize;
-            vertex_area[i] += a / 3.0;
-            nacc[i] = add(nacc[i], nn);
-            angle_sum[i] += angles[k];
+        for &i in f {
+            vertex_area[i as usize] += a / 3.0;
+            nacc[i as usize] = add(nacc[i as usize], nn);
         }
-        volume += dot(sub(p[0], o), cross(sub(p[1], o), sub(p[2], o)));
+        if angles {
+            let l2: f64 = e.iter().map(|v| dot(*v, *v)).sum();
+            quality.push(if l2 > 0.0 { (4.0 * 3f64.sqrt() * a / l2).clamp(0.0, 1.0) } else { 0.0 });
+            // Interior angles: at corner k between the sides to k+1 and k+2,
+            // `atan2(|u × v|, u·v)` with `|u × v| = 2A` at every corner; the
+            // third is the rest of π (a planar triangle), so that the angle
+            // sums, and Gauss–Bonnet, are exact.
+            let angle = |k: usize| -> f64 { dbl.atan2(-dot(e[(k + 1) % 3], e[(k + 2) % 3])) };
+            let (a0, a1) = (angle(0), angle(1));
+            let corner = [a0, a1, (PI - a0 - a1).max(0.0)];
+            for k in 0..3 {
+                angle_sum[f[k] as usize] += corner[k];
+            }
+            volume += dot(sub(p[0], o), cross(sub(p[1], o), sub(p[2], o)));
+        }
         face_area.push(a);
         face_normal.push(unit);
         face_grad.push(g);
     }
-    FacePass { face_area, face_normal, face_grad, quality, vertex_area, nacc, angle_sum, volume: volume / 6.0 }
+    let volume = if angles { volume / 6.0 } else { f64::NAN };
+    FacePass { face_area, face_normal, face_grad, quality, vertex_area, nacc, angle_sum, volume }
 }
 
 /// The stiffness, `W x`, and the edge lengths with their statistics.
@@ -293,7 +312,8 @@ struct EdgePass {
     short_edge: f64,
 }
 
-fn edge_pass(conn: &Connectivity, x: &[[f64; 3]]) -> Result<EdgePass, LabError> {
+/// Without `statistics`: `short_edge` is NaN.
+fn edge_pass(conn: &Connectivity, x: &[[f64; 3]], statistics: bool) -> Result<EdgePass, LabError> {
     let w = conn
         .assembly
         .stiffness(x)
@@ -301,7 +321,7 @@ fn edge_pass(conn: &Connectivity, x: &[[f64; 3]]) -> Result<EdgePass, LabError> 
     let wx = w.mul_vec3(x);
     let edge_length: Vec<f64> = conn.edges.iter().map(|&[a, b]| norm(sub(x[a as usize], x[b as usize]))).collect();
     let mean_edge = edge_length.iter().sum::<f64>() / edge_length.len().max(1) as f64;
-    let short_edge = percentile(&edge_length, 0.05);
+    let short_edge = if statistics { percentile(&edge_length, 0.05) } else { f64::NAN };
     Ok(EdgePass { w, wx, edge_length, mean_edge, short_edge })
 }
 
@@ -341,6 +361,23 @@ mod tests {
         assert!((g.volume - operators::signed_volume(&m)).abs() < 1e-12);
         let (hm, _) = g.weighted_mean_std(&g.mean_curvature);
         assert!((hm - 1.0 / 1.7).abs() < 0.01, "{hm}");
+    }
+
+    #[test]
+    fn the_intermediate_geometry_is_the_full_one_without_the_angles() {
+        let m = icosphere(3, 1.0);
+        let x: Vec<[f64; 3]> = m.vertices().iter().map(|p| [p[0], 0.8 * p[1], 1.3 * p[2]]).collect();
+        let conn = Connectivity::new(&m).unwrap();
+        let full = Geometry::new(&conn, &x).unwrap();
+        let part = Geometry::intermediate(&conn, &x).unwrap();
+        assert_eq!(part.vertex_area, full.vertex_area);
+        assert_eq!(part.vertex_normal, full.vertex_normal);
+        assert_eq!(part.mean_curvature, full.mean_curvature);
+        assert_eq!(part.face_grad, full.face_grad);
+        assert_eq!(part.edge_length, full.edge_length);
+        assert_eq!(part.w.values(), full.w.values());
+        assert!(part.gaussian_curvature.is_empty() && part.quality.is_empty());
+        assert!(part.volume.is_nan() && part.short_edge.is_nan());
     }
 
     #[test]

@@ -476,39 +476,47 @@ impl Simulator {
         for (x, v) in self.state.positions.iter_mut().zip(&velocity) {
             *x = add(*x, scale(*v, dt));
         }
-        let g_new = Geometry::new(&self.conn, &self.state.positions)?;
+        // With ALE, the moved surface is only an intermediate state: its
+        // geometry skips what the first pass does not read (angles, Gaussian
+        // curvature, quality, volume, edge statistics).
+        let lambda = self.config.regularize_mesh;
+        let moved = if lambda > 0.0 {
+            Geometry::intermediate(&self.conn, &self.state.positions)?
+        } else {
+            Geometry::new(&self.conn, &self.state.positions)?
+        };
         let strain_rate: Vec<f64> = old_area
             .iter()
-            .zip(&g_new.vertex_area)
+            .zip(&moved.vertex_area)
             .map(|(&a0, &a1)| if a1 > 0.0 { (a1 - a0) / (dt * a1) } else { 0.0 })
             .collect();
         // Regulator: dilution (exact in the Lagrangian frame), diffusion, turnover.
-        for ((c, &a0), &a1) in self.state.c.iter_mut().zip(&old_area).zip(&g_new.vertex_area) {
+        for ((c, &a0), &a1) in self.state.c.iter_mut().zip(&old_area).zip(&moved.vertex_area) {
             if a1 > 0.0 {
                 *c *= a0 / a1;
             }
         }
-        self.geom = g_new;
         clock.lap(&mut self.timings.geometry);
         // The regulator update (diffusion, turnover, remodelling) runs beside
         // the new geometry of the first ALE pass, which does not read it.
-        let lambda = self.config.regularize_mesh;
         let first_pass = if lambda > 0.0 {
-            let pass = ale::Pass::plan(&self.conn, &self.geom, &self.state.positions, lambda);
-            let (conn, geom, state, params, diffusion) =
-                (&self.conn, &self.geom, &mut self.state, &self.params, &mut self.diffusion);
+            let pass = ale::Pass::plan(&self.conn, &moved, &self.state.positions, lambda);
+            let (conn, state, params, diffusion) = (&self.conn, &mut self.state, &self.params, &mut self.diffusion);
             let (g_pass, rest) = rayon::join(
                 || Geometry::new(conn, &pass.new_x),
                 || -> Result<_, LabError> {
-                    regulate(params, geom, state, diffusion, dt)?;
-                    let before = geom.integral(&state.c);
-                    Ok((pass.transport(conn, geom, state), before))
+                    regulate(params, &moved, state, diffusion, dt)?;
+                    let before = moved.integral(&state.c);
+                    Ok((pass.transport(conn, &moved, state), before))
                 },
             );
             let (strain, before) = rest?;
-            pass.finish(&mut self.state, &mut self.geom, g_pass?, strain, before);
+            let g_pass = g_pass?;
+            pass.finish(&mut self.state, &moved, &g_pass, strain, before);
+            self.geom = g_pass;
             true
         } else {
+            self.geom = moved;
             regulate(&self.params, &self.geom, &mut self.state, &mut self.diffusion, dt)?;
             clock.lap(&mut self.timings.regulator);
             false
