@@ -203,19 +203,21 @@ impl Preconditioner {
 /// the pressure from the previous step (the flux condition that fixes the
 /// pressure is met exactly with any response), so it is recomputed with
 /// the preconditioner, in the same conjugate-gradient run as the velocity
-/// (six interleaved columns: a triangular solve costs about the same for
-/// one column as for six, its time going to reading the factor).
+/// (interleaved columns: a triangular solve costs about the same for one
+/// column as for eight, its time going to reading the factor; the three
+/// components are padded to four, and six columns to eight, which keeps
+/// every row one or two whole SIMD vectors).
 #[derive(Debug, Default)]
 pub struct VelocitySolver {
     pre: Option<Preconditioner>,
     /// `V_p`, interleaved (x, y, z).
-    pressure_response: Vec<Lanes<3>>,
+    pressure_response: Vec<Lanes<4>>,
     age: usize,
     /// The last [`VELOCITY_HISTORY`] velocities, interleaved (x, y, z),
     /// newest first: the next solve starts from the best combination of
     /// them (the Galerkin solution in their span, at least as good as any
     /// polynomial extrapolation of them).
-    previous: Vec<Vec<Lanes<3>>>,
+    previous: Vec<Vec<Lanes<4>>>,
     /// One-ring factorisations so far.
     pub factorizations: u64,
     /// Solves so far.
@@ -262,8 +264,8 @@ impl VelocitySolver {
         }
         self.age += 1;
         let pre = self.pre.as_ref().ok_or_else(|| LabError::Internal("no preconditioner".into()))?;
-        let interleave = |src: &[f64]| -> Vec<Lanes<3>> { (0..n).map(|i| [src[i], src[n + i], src[2 * n + i]]).collect() };
-        let columns = |lanes: &[Lanes<3>]| -> Vec<f64> {
+        let interleave = |src: &[f64]| -> Vec<Lanes<4>> { (0..n).map(|i| [src[i], src[n + i], src[2 * n + i], 0.0]).collect() };
+        let columns = |lanes: &[Lanes<4>]| -> Vec<f64> {
             let mut v = vec![0.0; 3 * n];
             for (i, l) in lanes.iter().enumerate() {
                 v[i] = l[0];
@@ -272,31 +274,31 @@ impl VelocitySolver {
             }
             v
         };
-        let guesses: Vec<&Vec<Lanes<3>>> = self.previous.iter().filter(|v| v.len() == n).collect();
+        let guesses: Vec<&Vec<Lanes<4>>> = self.previous.iter().filter(|v| v.len() == n).collect();
         let velocity = if fresh || self.pressure_response.len() != n {
             // Velocity and pressure response in one run; a new preconditioner
             // is worth trying as a start (`P⁻¹b` is exact when `P = 𝒜`).
-            let rhs: Vec<Lanes<6>> = interleave(b)
+            let rhs: Vec<Lanes<8>> = interleave(b)
                 .iter()
                 .zip(interleave(mn))
-                .map(|(v, p)| [v[0], v[1], v[2], p[0], p[1], p[2]])
+                .map(|(v, p)| [v[0], v[1], v[2], 0.0, p[0], p[1], p[2], 0.0])
                 .collect();
             let old_p = (self.pressure_response.len() == n).then_some(&self.pressure_response);
-            let join = |v: &[Lanes<3>]| -> Vec<Lanes<6>> {
+            let join = |v: &[Lanes<4>]| -> Vec<Lanes<8>> {
                 (0..n)
                     .map(|i| {
-                        let p = old_p.map_or([0.0; 3], |p| p[i]);
-                        [v[i][0], v[i][1], v[i][2], p[0], p[1], p[2]]
+                        let p = old_p.map_or([0.0; 4], |p| p[i]);
+                        [v[i][0], v[i][1], v[i][2], 0.0, p[0], p[1], p[2], 0.0]
                     })
                     .collect()
             };
-            let basis: Vec<Vec<Lanes<6>>> = guesses.iter().map(|g| join(g)).collect();
+            let basis: Vec<Vec<Lanes<8>>> = guesses.iter().map(|g| join(g)).collect();
             let (x, it) = pcg_lanes(op, pre, &rhs, &basis, true)?;
             self.iterations += it as u64;
-            self.pressure_response = x.iter().map(|l| [l[3], l[4], l[5]]).collect();
-            x.iter().map(|l| [l[0], l[1], l[2]]).collect::<Vec<Lanes<3>>>()
+            self.pressure_response = x.iter().map(|l| [l[4], l[5], l[6], 0.0]).collect();
+            x.iter().map(|l| [l[0], l[1], l[2], 0.0]).collect::<Vec<Lanes<4>>>()
         } else {
-            let basis: Vec<Vec<Lanes<3>>> = guesses.into_iter().cloned().collect();
+            let basis: Vec<Vec<Lanes<4>>> = guesses.into_iter().cloned().collect();
             let (x, it) = pcg_lanes(op, pre, &interleave(b), &basis, false)?;
             self.iterations += it as u64;
             x
