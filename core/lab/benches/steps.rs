@@ -1,8 +1,9 @@
 //! Steps per second of the integrator on a cell with `cell_contraction`
 //! (the membrane-code format: vertices, steps/s, seconds per 10⁶
-//! vertex-steps, threads: the velocity solve runs two conjugate-gradient
-//! runs side by side). Run: `cargo bench -p dynmesh-lab --bench steps`;
-//! `RAYON_NUM_THREADS=1` for one thread.
+//! vertex-steps, threads: rayon's pool, which runs the two-thread
+//! triangular solves and the independent halves of a step). Run:
+//! `cargo bench -p dynmesh-lab --bench steps`; `RAYON_NUM_THREADS=1` for
+//! one thread. The time per phase and the solver counts go to stderr.
 
 use std::time::Instant;
 
