@@ -194,7 +194,8 @@ impl Preconditioner {
 /// Solves the velocity systems `𝒜 V = b` (three columns) and the
 /// unit-pressure response `𝒜 V_p = M n`.
 ///
-/// The preconditioner is refactored every [`PRECONDITIONER_AGE`] solves,
+/// The preconditioner is refactored after 5, then 10, then every
+/// [`PRECONDITIONER_AGE`] solves,
 /// when `Δt` or the stiffness coefficients change by more than
 /// [`COEFFICIENT_TOLERANCE`], and when the topology changes; in between, the
 /// kept factors of an earlier step still bound the condition number
@@ -213,6 +214,8 @@ pub struct VelocitySolver {
     /// `V_p`, interleaved (x, y, z).
     pressure_response: Vec<Lanes<4>>,
     age: usize,
+    /// Preconditioners built since the topology was set.
+    refreshes: usize,
     /// The last [`VELOCITY_HISTORY`] velocities, interleaved (x, y, z),
     /// newest first: the next solve starts from the best combination of
     /// them (the Galerkin solution in their span, at least as good as any
@@ -237,9 +240,17 @@ pub const VELOCITY_HISTORY: usize = 4;
 pub const PRECONDITIONER_AGE: usize = 20;
 
 impl VelocitySolver {
+    /// Solves a preconditioner is kept: 5, 10, then [`PRECONDITIONER_AGE`].
+    /// The first ones are built for the state a run starts from, which the
+    /// flow leaves fastest.
+    fn age_limit(&self) -> usize {
+        (5usize << self.refreshes.saturating_sub(1).min(2)).min(PRECONDITIONER_AGE)
+    }
+
     /// Forgets the factorisations and their symbolic analysis (topology change).
     pub fn invalidate(&mut self) {
         self.pre = None;
+        self.refreshes = 0;
         self.pressure_response.clear();
         self.previous = Default::default();
     }
@@ -252,13 +263,14 @@ impl VelocitySolver {
         let n = op.mass.len();
         self.solves += 1;
         let fresh = match &self.pre {
-            Some(p) => self.age >= PRECONDITIONER_AGE || !p.fits(op),
+            Some(p) => self.age >= self.age_limit() || !p.fits(op),
             None => true,
         };
         if fresh {
             let old = self.pre.take();
             let p = Preconditioner::new(op, old.as_ref().filter(|p| p.sa.n() == n))?;
             self.factorizations += if p.sb.is_some() { 2 } else { 1 };
+            self.refreshes += 1;
             self.pre = Some(p);
             self.age = 0;
         }
