@@ -469,23 +469,70 @@ impl Manager {
         lock(&self.live).get(id).cloned()
     }
 
-    /// Creates an analysis session and starts it (it waits QUEUED for a slot).
-    pub async fn create_analysis(
-        self: &Arc<Self>,
-        req: CreateAnalysisRequest,
-    ) -> Result<Session, ManagerError> {
+    /// The start of every create: refused while shutting down; creates are
+    /// serialised (the guard); a known non-empty `request_id` returns the
+    /// session it created before. Returns the guard, the trimmed id and
+    /// that session.
+    async fn admit(
+        &self,
+        request_id: &str,
+    ) -> Result<(tokio::sync::MutexGuard<'_, ()>, String, Option<Session>), ManagerError> {
         if self.shutting_down.load(Ordering::SeqCst) {
             return Err(ManagerError::Unavailable(
                 "dynmeshd is shutting down".into(),
             ));
         }
-        let _guard = self.create_lock.lock().await;
-        let request_id = req.request_id.trim().to_owned();
-        if !request_id.is_empty() {
-            let existing = lock(&self.request_ids).get(&request_id).cloned();
-            if let Some(id) = existing {
-                return self.get(&id);
-            }
+        let guard = self.create_lock.lock().await;
+        let request_id = request_id.trim().to_owned();
+        let existing = if request_id.is_empty() {
+            None
+        } else {
+            lock(&self.request_ids).get(&request_id).cloned()
+        };
+        let session = existing.map(|id| self.get(&id)).transpose()?;
+        Ok((guard, request_id, session))
+    }
+
+    /// A source file given as `field`: under an allowed root and a file.
+    /// Returns its canonical path and folder (where relative paths resolve).
+    fn source_file(&self, field: &str, path: &str) -> Result<(PathBuf, PathBuf), ManagerError> {
+        let p = PathBuf::from(path);
+        let canon = self.roots.check_existing(field, &p)?;
+        if !canon.is_file() {
+            return Err(invalid(field, format!("{} is not a file", p.display())));
+        }
+        let base = canon
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("/"));
+        Ok((canon, base))
+    }
+
+    /// `base_dir`: an existing folder under an allowed root (canonical).
+    fn base_folder(&self, base_dir: &str) -> Result<PathBuf, ManagerError> {
+        let b = PathBuf::from(base_dir.trim());
+        let canon = self.roots.check_existing("base_dir", &b)?;
+        if !canon.is_dir() {
+            return Err(invalid("base_dir", format!("{} is not a folder", b.display())));
+        }
+        Ok(canon)
+    }
+
+    /// The request's `out_dir` (relative to `base`), under an allowed root.
+    fn explicit_out_dir(&self, out_dir: &str, base: &Path) -> Result<PathBuf, ManagerError> {
+        let o = PathBuf::from(out_dir.trim());
+        let o = if o.is_absolute() { o } else { base.join(o) };
+        Ok(self.roots.check("out_dir", &o)?)
+    }
+
+    /// Creates an analysis session and starts it (it waits QUEUED for a slot).
+    pub async fn create_analysis(
+        self: &Arc<Self>,
+        req: CreateAnalysisRequest,
+    ) -> Result<Session, ManagerError> {
+        let (_guard, request_id, existing) = self.admit(&req.request_id).await?;
+        if let Some(session) = existing {
+            return Ok(session);
         }
 
         // where relative paths resolve, and how the config is loaded
@@ -499,18 +546,7 @@ impl Manager {
                 if p.trim().is_empty() {
                     return Err(invalid("config_path", "is empty"));
                 }
-                let p = PathBuf::from(p);
-                let canon = self.roots.check_existing("config_path", &p)?;
-                if !canon.is_file() {
-                    return Err(invalid(
-                        "config_path",
-                        format!("{} is not a file", p.display()),
-                    ));
-                }
-                let base = canon
-                    .parent()
-                    .map(Path::to_path_buf)
-                    .unwrap_or_else(|| PathBuf::from("/"));
+                let (canon, base) = self.source_file("config_path", &p)?;
                 let label = canon
                     .file_name()
                     .map(|n| n.to_string_lossy().into_owned())
@@ -528,14 +564,7 @@ impl Manager {
                         "required with config_yaml (an absolute folder under an allowed root)",
                     ));
                 }
-                let b = PathBuf::from(&req.base_dir);
-                let canon = self.roots.check_existing("base_dir", &b)?;
-                if !canon.is_dir() {
-                    return Err(invalid(
-                        "base_dir",
-                        format!("{} is not a folder", b.display()),
-                    ));
-                }
+                let canon = self.base_folder(&req.base_dir)?;
                 (
                     Src::Yaml(text, canon.clone()),
                     canon,
@@ -572,9 +601,7 @@ impl Manager {
                 )
             })?
         } else {
-            let o = PathBuf::from(req.out_dir.trim());
-            let o = if o.is_absolute() { o } else { base.join(o) };
-            self.roots.check("out_dir", &o)?
+            self.explicit_out_dir(&req.out_dir, &base)?
         };
         job.set_out_root(out_root.clone());
 
@@ -601,18 +628,9 @@ impl Manager {
         self: &Arc<Self>,
         req: CreateExperimentRequest,
     ) -> Result<Session, ManagerError> {
-        if self.shutting_down.load(Ordering::SeqCst) {
-            return Err(ManagerError::Unavailable(
-                "dynmeshd is shutting down".into(),
-            ));
-        }
-        let _guard = self.create_lock.lock().await;
-        let request_id = req.request_id.trim().to_owned();
-        if !request_id.is_empty() {
-            let existing = lock(&self.request_ids).get(&request_id).cloned();
-            if let Some(id) = existing {
-                return self.get(&id);
-            }
+        let (_guard, request_id, existing) = self.admit(&req.request_id).await?;
+        if let Some(session) = existing {
+            return Ok(session);
         }
 
         enum Src {
@@ -630,18 +648,7 @@ impl Manager {
                 if p.trim().is_empty() {
                     return Err(invalid("experiment_path", "is empty"));
                 }
-                let p = PathBuf::from(p);
-                let canon = self.roots.check_existing("experiment_path", &p)?;
-                if !canon.is_file() {
-                    return Err(invalid(
-                        "experiment_path",
-                        format!("{} is not a file", p.display()),
-                    ));
-                }
-                let base = canon
-                    .parent()
-                    .map(Path::to_path_buf)
-                    .unwrap_or_else(|| PathBuf::from("/"));
+                let (canon, base) = self.source_file("experiment_path", &p)?;
                 let name = canon.display().to_string();
                 (Src::File(canon), base, name)
             }
@@ -651,15 +658,7 @@ impl Manager {
                         invalid("base_dir", "required: the daemon has no allowed root")
                     })?
                 } else {
-                    let b = PathBuf::from(req.base_dir.trim());
-                    let canon = self.roots.check_existing("base_dir", &b)?;
-                    if !canon.is_dir() {
-                        return Err(invalid(
-                            "base_dir",
-                            format!("{} is not a folder", b.display()),
-                        ));
-                    }
-                    canon
+                    self.base_folder(&req.base_dir)?
                 };
                 (
                     Src::Yaml(text, base.clone()),
@@ -708,9 +707,7 @@ impl Manager {
                 file_invalid("output_root", format!("the output folder {}", e.message))
             })?
         } else {
-            let o = PathBuf::from(req.out_dir.trim());
-            let o = if o.is_absolute() { o } else { base.join(o) };
-            self.roots.check("out_dir", &o)?
+            self.explicit_out_dir(&req.out_dir, &base)?
         };
 
         let exp_name = job.exp_name();
