@@ -105,6 +105,19 @@ impl ConfigError {
     }
 }
 
+/// Reads a config or experiment file: its text, the folder its relative
+/// paths resolve against, and the name errors give it.
+pub(crate) fn read_config_file(path: &Path) -> Result<(String, PathBuf, String), ConfigError> {
+    let source_name = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ConfigError::Io { source_name: source_name.clone(), reason: e.to_string() })?;
+    let base = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    Ok((text, base, source_name))
+}
+
 /// The analysis blocks of the spec.
 const SECTIONS: &[&str] = &["Basic_Geometry", "Functional_Map", "Reeb_Graph", "Graph_similarity"];
 const BASIC_GEOMETRY_KEYS: &[&str] = &["compute_basicGeo", "plot_basicGeo", "metrics"];
@@ -112,13 +125,7 @@ const BASIC_GEOMETRY_KEYS: &[&str] = &["compute_basicGeo", "plot_basicGeo", "met
 impl RunConfig {
     /// Reads a config file. Relative paths in it resolve against its folder.
     pub fn from_file(path: &Path, batch: bool) -> Result<RunConfig, ConfigError> {
-        let source_name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::Io { source_name: source_name.clone(), reason: e.to_string() })?;
-        let base = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        let (text, base, source_name) = read_config_file(path)?;
         Self::from_yaml_str(&text, &base, batch, &source_name)
     }
 

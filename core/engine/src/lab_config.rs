@@ -176,13 +176,7 @@ pub fn yaml_to_json(v: &Value) -> Json {
 impl ExperimentConfig {
     /// Reads an experiment file; relative mesh paths resolve against its folder.
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
-        let source_name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::Io { source_name: source_name.clone(), reason: e.to_string() })?;
-        let base = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        let (text, base, source_name) = crate::config::read_config_file(path)?;
         Self::from_yaml_str(&text, &base, &source_name)
     }
 
