@@ -40,7 +40,8 @@ pub struct Topology {
     component: Vec<u32>,
 }
 
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
+/// Disjoint-set root of `x` in the parent array `parent` (path halving).
+pub fn find(parent: &mut [u32], mut x: u32) -> u32 {
     while parent[x as usize] != x {
         let p = parent[x as usize];
         parent[x as usize] = parent[p as usize];
@@ -49,7 +50,9 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
     x
 }
 
-fn union(parent: &mut [u32], a: u32, b: u32) {
+/// Merges the sets of `a` and `b`; the smaller root becomes the root, so
+/// the roots do not depend on the order of the merges.
+pub fn union(parent: &mut [u32], a: u32, b: u32) {
     let (ra, rb) = (find(parent, a), find(parent, b));
     if ra != rb {
         // Attach the larger root under the smaller one: deterministic roots.

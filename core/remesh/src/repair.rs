@@ -35,6 +35,7 @@
 
 use std::collections::{HashMap, HashSet};
 
+use dynmesh_mesh::topology::{find, union};
 use dynmesh_mesh::{Topology, TriMesh};
 
 use crate::error::PrepareError;
@@ -166,26 +167,6 @@ impl RepairReport {
     }
 }
 
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        let p = parent[x as usize];
-        parent[x as usize] = parent[p as usize];
-        x = parent[x as usize];
-    }
-    x
-}
-
-fn union(parent: &mut [u32], a: u32, b: u32) {
-    let (ra, rb) = (find(parent, a), find(parent, b));
-    if ra != rb {
-        if ra < rb {
-            parent[rb as usize] = ra;
-        } else {
-            parent[ra as usize] = rb;
-        }
-    }
-}
-
 /// Half-edges `3f + k` (from `f[k]` to `f[(k+1)%3]`) sorted by their
 /// undirected edge; returns `(edge key, half-edge)` pairs.
 pub(crate) fn sorted_halfedges(faces: &[[u32; 3]]) -> Vec<(u64, u32)> {
@@ -209,19 +190,15 @@ pub(crate) fn simple_twins(faces: &[[u32; 3]]) -> (Vec<u32>, usize) {
     let he = sorted_halfedges(faces);
     let mut twin = vec![NONE; 3 * faces.len()];
     let mut n_nm = 0;
-    let mut i = 0;
-    while i < he.len() {
-        let mut j = i + 1;
-        while j < he.len() && he[j].0 == he[i].0 {
-            j += 1;
+    for group in he.chunk_by(|x, y| x.0 == y.0) {
+        match group {
+            [(_, h0), (_, h1)] => {
+                twin[*h0 as usize] = *h1;
+                twin[*h1 as usize] = *h0;
+            }
+            [_, _, _, ..] => n_nm += 1,
+            _ => {}
         }
-        if j - i == 2 {
-            twin[he[i].1 as usize] = he[i + 1].1;
-            twin[he[i + 1].1 as usize] = he[i].1;
-        } else if j - i > 2 {
-            n_nm += 1;
-        }
-        i = j;
     }
     (twin, n_nm)
 }
@@ -320,35 +297,32 @@ fn paired_twins(
     let mut twin = vec![NONE; 3 * faces.len()];
     let mut drop = vec![false; faces.len()];
     let mut n_nm = 0;
-    let mut i = 0;
-    while i < he.len() {
-        let mut j = i + 1;
-        while j < he.len() && he[j].0 == he[i].0 {
-            j += 1;
-        }
-        if j - i == 2 {
-            twin[he[i].1 as usize] = he[i + 1].1;
-            twin[he[i + 1].1 as usize] = he[i].1;
-        } else if j - i > 2 {
-            n_nm += 1;
-            let key = he[i].0;
-            let (a, b) = ((key >> 32) as u32, key as u32);
-            let members: Vec<u32> = he[i..j].iter().map(|x| x.1).collect();
-            let pairs = pair_around_edge(v, faces, a, b, &members, inverted);
-            let mut paired = HashSet::new();
-            for (x, y) in pairs {
-                twin[x as usize] = y;
-                twin[y as usize] = x;
-                paired.insert(x);
-                paired.insert(y);
+    for group in he.chunk_by(|x, y| x.0 == y.0) {
+        match group {
+            [(_, h0), (_, h1)] => {
+                twin[*h0 as usize] = *h1;
+                twin[*h1 as usize] = *h0;
             }
-            for &h in &members {
-                if !paired.contains(&h) {
-                    drop[(h / 3) as usize] = true;
+            [(key, _), _, _, ..] => {
+                n_nm += 1;
+                let (a, b) = ((key >> 32) as u32, *key as u32);
+                let members: Vec<u32> = group.iter().map(|x| x.1).collect();
+                let pairs = pair_around_edge(v, faces, a, b, &members, inverted);
+                let mut paired = HashSet::new();
+                for (x, y) in pairs {
+                    twin[x as usize] = y;
+                    twin[y as usize] = x;
+                    paired.insert(x);
+                    paired.insert(y);
+                }
+                for &h in &members {
+                    if !paired.contains(&h) {
+                        drop[(h / 3) as usize] = true;
+                    }
                 }
             }
+            _ => {}
         }
-        i = j;
     }
     (twin, drop, n_nm)
 }
