@@ -305,13 +305,13 @@ impl VelocitySolver {
                     .collect()
             };
             let basis: Vec<Vec<Lanes<8>>> = guesses.iter().map(|g| join(g)).collect();
-            let (x, it) = pcg_lanes(op, pre, &rhs, &basis, true)?;
+            let (x, it) = pcg_lanes(op, pre, &rhs, basis, true)?;
             self.iterations += it as u64;
             self.pressure_response = x.iter().map(|l| [l[4], l[5], l[6], 0.0]).collect();
             x.iter().map(|l| [l[0], l[1], l[2], 0.0]).collect::<Vec<Lanes<4>>>()
         } else {
             let basis: Vec<Vec<Lanes<4>>> = guesses.into_iter().cloned().collect();
-            let (x, it) = pcg_lanes(op, pre, &interleave(b), &basis, false)?;
+            let (x, it) = pcg_lanes(op, pre, &interleave(b), basis, false)?;
             self.iterations += it as u64;
             x
         };
@@ -333,7 +333,7 @@ fn pcg_lanes<const W: usize>(
     op: &StiffOperator<'_>,
     pre: &Preconditioner,
     b: &[Lanes<W>],
-    basis: &[Vec<Lanes<W>>],
+    basis: Vec<Vec<Lanes<W>>>,
     try_preconditioned: bool,
 ) -> Result<(Vec<Lanes<W>>, usize), LabError> {
     let mut scratch = Vec::new();
@@ -354,7 +354,7 @@ fn pcg_lanes<const W: usize>(
     // column: the 𝒜-orthogonal projection of the solution on it), built by
     // modified Gram–Schmidt in the 𝒜 inner product; a vector that adds
     // nothing new to a column (nearly in the span already) is dropped there.
-    let mut basis: Vec<Vec<Lanes<W>>> = basis.iter().filter(|v| v.len() == n).cloned().collect();
+    let mut basis: Vec<Vec<Lanes<W>>> = basis.into_iter().filter(|v| v.len() == n).collect();
     if try_preconditioned || basis.is_empty() {
         let mut x = b.to_vec();
         pre.apply(&mut x, scratch);
