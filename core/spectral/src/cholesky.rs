@@ -167,8 +167,9 @@ impl Pattern {
     }
 
     /// The supernodal analysis of `a` in the ordering `perm` of this
-    /// (simplicial) pattern, kept only when a numeric factorisation of `a`
-    /// through it gives the simplicial factor's values (to 1e-10).
+    /// (simplicial) pattern, with the offset of every simplicial entry in
+    /// its values; `None` when an entry has no place there (the tests check
+    /// that the gathered values are the simplicial factor's).
     fn supernodal_for(&self, a: &CsrMatrix, perm: faer::perm::PermRef<'_, u32>) -> Result<Option<Supernodal>, SpectralError> {
         let SymbolicCholeskyRaw::Simplicial(simp) = self.symbolic.raw() else {
             return Ok(None);
@@ -223,12 +224,7 @@ impl Pattern {
         if sn.len_val() > u32::MAX as usize {
             return Ok(None);
         }
-        let candidate = Supernodal { symbolic: Arc::new(sn), gather: gather.into() };
-        let reference = self.llt_values(a)?;
-        let through = self.supernodal_llt(&candidate, a)?;
-        let scale = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let agree = reference.iter().zip(&through).all(|(x, y)| (x - y).abs() <= 1e-10 * scale);
-        Ok(agree.then_some(candidate))
+        Ok(Some(Supernodal { symbolic: Arc::new(sn), gather: gather.into() }))
     }
 
     /// Numeric `LLᵀ` of `a` through the supernodal analysis, gathered into
@@ -1112,6 +1108,15 @@ mod tests {
         let split = Cholesky::factor_two_way(&a).unwrap();
         assert!(split.is_two_way() && !plain.is_two_way());
         assert!(split.pattern.supernodal.is_some(), "factored through the supernodal analysis");
+        // The gathered supernodal values are the simplicial factor's.
+        let mut simplicial = split.pattern.clone();
+        simplicial.supernodal = None;
+        let reference = simplicial.llt_values(&a).unwrap();
+        let scale = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert_eq!(reference.len(), split.values.len());
+        for (x, y) in reference.iter().zip(&split.values) {
+            assert!((x - y).abs() <= 1e-12 * scale, "{x} vs {y}");
+        }
         assert_eq!(split.factor_nnz(), plain.factor_nnz(), "a topological reordering keeps the fill");
         let cols: Vec<Vec<f64>> = (0..3).map(|k| rhs(n, 5 + k)).collect();
         let lanes: Vec<[f64; 3]> = (0..n).map(|i| [cols[0][i], cols[1][i], cols[2][i]]).collect();
