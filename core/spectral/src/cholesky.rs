@@ -6,14 +6,17 @@
 //! (no triplet sort). Only the entries with `col ≤ row` (the lower triangle
 //! of the CSR storage) are read; the caller guarantees symmetry.
 //!
-//! The simplicial (column by column) variants are forced: on mesh Laplacians
-//! the factors are so sparse that the supernodal ones are slower, and their
-//! triangular solves are sequential and deterministic (same input → same bits).
-//! [`Cholesky::factor_two_way`] (the simulator's preconditioners) keeps the
-//! simplicial layout for its solves, run on two threads, but computes the
-//! values with faer's supernodal numeric factorisation (dense kernels: 2–3×
-//! faster on one-ring matrices of 2,562–10,242 vertices) and gathers them
-//! into that layout.
+//! [`Cholesky::factor`] and the `LDLᵀ` force the simplicial (column by
+//! column) variants: on mesh Laplacians faer's supernodal solves are slower
+//! for a single right-hand side, and the simplicial triangular solves are
+//! sequential and deterministic (same input → same bits).
+//! [`Cholesky::factor_two_way`] (the simulator's preconditioners) is
+//! supernodal instead: faer's supernodal numeric factorisation (dense
+//! kernels: 2–3× faster on one-ring matrices of 2,562–10,242 vertices) in
+//! an ordering whose elimination tree splits into two halves, and its own
+//! triangular solves on interleaved columns ([`Cholesky::solve_lanes`]),
+//! which run the halves on two threads and treat every supernode as a
+//! dense block (one row index per block row instead of one per entry).
 
 use std::sync::Arc;
 
@@ -67,19 +70,61 @@ pub(crate) struct Pattern {
     /// The two-way split of the elimination tree, when the ordering was
     /// built for it ([`Pattern::new_two_way`]).
     split: Option<TwoWay>,
-    /// A supernodal analysis of the same ordering, whose numeric
-    /// factorisation (dense kernels) is gathered into the simplicial layout.
+    /// A supernodal analysis of the same ordering: when present, the
+    /// factor's values are supernodal (see [`Supernodal`]).
     supernodal: Option<Supernodal>,
 }
 
-/// A supernodal symbolic factorisation and, for every entry of the
-/// simplicial factor, its offset in the supernodal values (the two
-/// orderings are topological orderings of one elimination tree, so the
-/// factors have the same entries).
+/// A supernodal symbolic factorisation in the same ordering as the
+/// simplicial pattern (faer keeps a given ordering; checked), cut into the
+/// pieces of the two-way lanes solve: the parts of every supernode in
+/// group A, group B and the top of a [`TwoWay`] split.
 #[derive(Debug, Clone)]
 struct Supernodal {
     symbolic: Arc<SymbolicCholesky<u32>>,
-    gather: Arc<[u32]>,
+    split: TwoWay,
+    /// Group A's pieces, then group B's from `ends[0]`, then the top's from `ends[1]`.
+    pieces: Arc<[Piece]>,
+    ends: [usize; 2],
+    /// The rows below the diagonal block of every supernode, concatenated.
+    below: Arc<[u32]>,
+    /// The most rows beyond one piece (scratch size of the solves).
+    max_off: usize,
+}
+
+/// Columns `[j0, j1)` of the supernode with columns `[s0, s1)`, whose
+/// values (column-major, `s1 − s0` diagonal-block rows then the rows
+/// `below[b0..b1]`) start at `base`.
+#[derive(Debug, Clone, Copy)]
+struct Piece {
+    s0: usize,
+    s1: usize,
+    j0: usize,
+    j1: usize,
+    base: usize,
+    b0: usize,
+    b1: usize,
+    /// How many of the [`Piece::off`] rows are in the piece's own group
+    /// (they come first: the rows are ascending); the others are top rows.
+    local: usize,
+}
+
+impl Piece {
+    /// Rows of every column of the supernode.
+    fn rows(&self) -> usize {
+        self.s1 - self.s0 + self.b1 - self.b0
+    }
+
+    /// Rows after the piece's own columns: the rest of the diagonal block
+    /// and the rows below it (contiguous in every column's values).
+    fn off(&self) -> usize {
+        self.s1 - self.j1 + self.b1 - self.b0
+    }
+
+    /// The row index of each of the [`Piece::off`] rows.
+    fn off_rows<'a>(&self, below: &'a [u32]) -> impl Iterator<Item = usize> + 'a {
+        (self.j1..self.s1).chain(below[self.b0..self.b1].iter().map(|&r| r as usize))
+    }
 }
 
 /// A split of the elimination tree of the ordered matrix into two groups
@@ -162,18 +207,26 @@ impl Pattern {
             return Ok(amd);
         }
         let mut pattern = Self { symbolic: Arc::new(symbolic), split: Some(split), ..amd };
-        pattern.supernodal = pattern.supernodal_for(a, perm)?;
-        Ok(pattern)
+        match pattern.supernodal_for(a, perm, split)? {
+            Some(sup) => {
+                pattern.supernodal = Some(sup);
+                Ok(pattern)
+            }
+            // The split's solves are supernodal only.
+            None => Ok(Self { split: None, ..pattern }),
+        }
     }
 
     /// The supernodal analysis of `a` in the ordering `perm` of this
-    /// (simplicial) pattern, with the offset of every simplicial entry in
-    /// its values; `None` when an entry has no place there (the tests check
-    /// that the gathered values are the simplicial factor's).
-    fn supernodal_for(&self, a: &CsrMatrix, perm: faer::perm::PermRef<'_, u32>) -> Result<Option<Supernodal>, SpectralError> {
-        let SymbolicCholeskyRaw::Simplicial(simp) = self.symbolic.raw() else {
-            return Ok(None);
-        };
+    /// (simplicial) pattern, cut into the pieces of `split`; `None` when
+    /// faer changed the ordering or a piece of group A reaches a row of
+    /// group B (neither happens on the tested meshes).
+    fn supernodal_for(
+        &self,
+        a: &CsrMatrix,
+        perm: faer::perm::PermRef<'_, u32>,
+        split: TwoWay,
+    ) -> Result<Option<Supernodal>, SpectralError> {
         let n = self.n;
         let sym_a = SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, a.col_idx());
         let params = CholeskySymbolicParams {
@@ -188,51 +241,45 @@ impl Pattern {
         let (Some(simp_perm), Some(sn_perm)) = (self.symbolic.perm(), sn.perm()) else {
             return Ok(None);
         };
-        let simp_fwd = simp_perm.arrays().0;
-        let sn_inv = sn_perm.arrays().1;
-        let n_super = sup.n_supernodes();
-        let begin = sup.supernode_begin();
-        let end = sup.supernode_end();
-        let mut owner = vec![0usize; n];
-        for s in 0..n_super {
-            owner[begin[s] as usize..end[s] as usize].fill(s);
-        }
-        let (cp, ri) = (simp.col_ptr(), simp.row_idx());
-        let mut gather = Vec::with_capacity(ri.len());
-        for j in 0..n {
-            let kj = sn_inv[simp_fwd[j] as usize] as usize;
-            let s = owner[kj];
-            let (s0, s1) = (begin[s] as usize, end[s] as usize);
-            let below = sup.supernode(s).pattern();
-            let rows = (s1 - s0) + below.len();
-            let base = sup.col_ptr_for_val()[s] as usize + (kj - s0) * rows;
-            for &r in &ri[cp[j] as usize..cp[j + 1] as usize] {
-                let kr = sn_inv[simp_fwd[r as usize] as usize] as usize;
-                let local = if kr < s1 && kr >= kj {
-                    kr - s0
-                } else if kr >= s1 {
-                    match below.binary_search(&(kr as u32)) {
-                        Ok(pos) => (s1 - s0) + pos,
-                        Err(_) => return Ok(None),
-                    }
-                } else {
-                    return Ok(None);
-                };
-                gather.push((base + local) as u32);
-            }
-        }
-        if sn.len_val() > u32::MAX as usize {
+        if simp_perm.arrays().0 != sn_perm.arrays().0 {
             return Ok(None);
         }
-        Ok(Some(Supernodal { symbolic: Arc::new(sn), gather: gather.into() }))
-    }
-
-    /// Numeric `LLᵀ` of `a` through the supernodal analysis, gathered into
-    /// the simplicial layout.
-    fn supernodal_llt(&self, sup: &Supernodal, a: &CsrMatrix) -> Result<Vec<f64>, SpectralError> {
-        let mut sn_values = vec![0.0; sup.symbolic.len_val()];
-        numeric_llt(&sup.symbolic, &mut sn_values, self.view(a))?;
-        Ok(sup.gather.iter().map(|&g| sn_values[g as usize]).collect())
+        let (ea, eb) = (split.a, split.a + split.b);
+        let (begin, end, val_ptr) = (sup.supernode_begin(), sup.supernode_end(), sup.col_ptr_for_val());
+        let mut below = Vec::new();
+        let mut groups: [Vec<Piece>; 3] = Default::default();
+        for s in 0..sup.n_supernodes() {
+            let (s0, s1) = (begin[s] as usize, end[s] as usize);
+            let b0 = below.len();
+            below.extend_from_slice(sup.supernode(s).pattern());
+            let b1 = below.len();
+            for (g, (lo, hi)) in [(0, ea), (ea, eb), (eb, n)].into_iter().enumerate() {
+                let (j0, j1) = (s0.max(lo), s1.min(hi));
+                if j0 < j1 {
+                    let mut p = Piece { s0, s1, j0, j1, base: val_ptr[s] as usize, b0, b1, local: 0 };
+                    let own = if g == 2 { n } else { eb };
+                    p.local = p.off_rows(&below).filter(|&r| r < own).count();
+                    groups[g].push(p);
+                }
+            }
+        }
+        let ascending = |p: &Piece| p.off_rows(&below).zip(p.off_rows(&below).skip(1)).all(|(r, q)| r < q);
+        if groups[0].iter().any(|p| p.off_rows(&below).any(|r| (ea..eb).contains(&r)))
+            || !groups.iter().flatten().all(ascending)
+        {
+            return Ok(None);
+        }
+        let max_off = groups.iter().flatten().map(Piece::off).max().unwrap_or(0);
+        let ends = [groups[0].len(), groups[0].len() + groups[1].len()];
+        let pieces: Vec<Piece> = groups.into_iter().flatten().collect();
+        Ok(Some(Supernodal {
+            symbolic: Arc::new(sn),
+            split,
+            pieces: pieces.into(),
+            ends,
+            below: below.into(),
+            max_off,
+        }))
     }
 
     /// Whether `a` has exactly the pattern analysed here (same row pointers
@@ -263,7 +310,9 @@ impl Pattern {
         }
         checked_col_ptr(a)?;
         if let Some(sup) = &self.supernodal {
-            return self.supernodal_llt(sup, a);
+            let mut values = vec![0.0; sup.symbolic.len_val()];
+            numeric_llt(&sup.symbolic, &mut values, self.view(a))?;
+            return Ok(values);
         }
         let mut values = vec![0.0; self.symbolic.len_val()];
         numeric_llt(&self.symbolic, &mut values, self.view(a))?;
@@ -462,9 +511,24 @@ fn two_way_order(cp: &[u32], ri: &[u32]) -> Option<(Vec<usize>, TwoWay)> {
 pub struct Cholesky {
     pattern: Pattern,
     values: Vec<f64>,
+    /// `1 / L_jj` of a supernodal factor (empty otherwise).
+    inv_diag: Vec<f64>,
 }
 
 impl Cholesky {
+    fn new(pattern: Pattern, values: Vec<f64>) -> Cholesky {
+        let v = &values;
+        let inv_diag = match &pattern.supernodal {
+            Some(sup) => sup
+                .pieces
+                .iter()
+                .flat_map(|p| (p.j0..p.j1).map(move |j| 1.0 / v[p.base + (j - p.s0) * (p.rows() + 1)]))
+                .collect(),
+            None => Vec::new(),
+        };
+        Cholesky { pattern, values, inv_diag }
+    }
+
     /// Factors `a` (`n × n`, symmetric, full CSR storage).
     ///
     /// Errors: [`SpectralError::NotSquare`], [`SpectralError::NonFinite`]
@@ -473,7 +537,7 @@ impl Cholesky {
     pub fn factor(a: &CsrMatrix) -> Result<Cholesky, SpectralError> {
         let pattern = Pattern::new(a)?;
         let values = pattern.llt_values(a)?;
-        Ok(Cholesky { pattern, values })
+        Ok(Cholesky::new(pattern, values))
     }
 
     /// Factors `a` like [`Cholesky::factor`], with the fill-reducing
@@ -481,12 +545,12 @@ impl Cholesky {
     /// runs the two halves of the elimination tree on two threads (rayon's
     /// pool) when the factor is large enough; the result does not depend on
     /// the number of threads. Such factors (and their refactorisations) are
-    /// computed supernodally and stored simplicially. The ordering, and so the last bits of the
-    /// solutions, differ from [`Cholesky::factor`]'s.
+    /// supernodal (dense blocks), in an ordering that differs from
+    /// [`Cholesky::factor`]'s, and so do the last bits of the solutions.
     pub fn factor_two_way(a: &CsrMatrix) -> Result<Cholesky, SpectralError> {
         let pattern = Pattern::new_two_way(a)?;
         let values = pattern.llt_values(a)?;
-        Ok(Cholesky { pattern, values })
+        Ok(Cholesky::new(pattern, values))
     }
 
     /// Whether the solves of this factor run on two threads (see
@@ -505,12 +569,12 @@ impl Cholesky {
         checked_col_ptr(a)?;
         let pattern = self.pattern.clone();
         let values = pattern.llt_values(a)?;
-        Ok(Cholesky { pattern, values })
+        Ok(Cholesky::new(pattern, values))
     }
 
     pub(crate) fn from_pattern(pattern: Pattern, a: &CsrMatrix) -> Result<Cholesky, SpectralError> {
         let values = pattern.llt_values(a)?;
-        Ok(Cholesky { pattern, values })
+        Ok(Cholesky::new(pattern, values))
     }
 
     /// Dimension `n` of the factored matrix.
@@ -518,9 +582,10 @@ impl Cholesky {
         self.pattern.n
     }
 
-    /// Number of stored entries of the factor `L` (a measure of fill-in).
+    /// Number of entries of the factor `L` (a measure of fill-in; a
+    /// supernodal factor stores some more, the explicit zeros of its blocks).
     pub fn factor_nnz(&self) -> usize {
-        self.values.len()
+        self.pattern.symbolic.len_val()
     }
 
     /// Solves `A x = b` (`b`: `n` entries) and returns `x`.
@@ -563,12 +628,9 @@ impl Cholesky {
         let par = Par::Seq;
         // Blocks of at most 64 columns keep the permutation buffer small.
         const BLOCK: usize = 64;
-        let mut mem = MemBuffer::new(
-            self.pattern
-                .symbolic
-                .solve_in_place_scratch::<f64>(m.min(BLOCK), par),
-        );
-        let llt = LltRef::<'_, u32, f64>::new(&self.pattern.symbolic, &self.values);
+        let symbolic = self.pattern.supernodal.as_ref().map_or(&*self.pattern.symbolic, |s| &*s.symbolic);
+        let mut mem = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(m.min(BLOCK), par));
+        let llt = LltRef::<'_, u32, f64>::new(symbolic, &self.values);
         for chunk in b.chunks_mut(n * BLOCK) {
             let cols = chunk.len() / n;
             let rhs = MatMut::from_column_major_slice_mut(chunk, n, cols);
@@ -594,8 +656,8 @@ impl Cholesky {
             n,
             "solve_scaled_block: scale must hold n values"
         );
-        let SymbolicCholeskyRaw::Simplicial(sym) = self.pattern.symbolic.raw() else {
-            // Not reached (the analysis forces simplicial): the generic path.
+        let (SymbolicCholeskyRaw::Simplicial(sym), None) = (self.pattern.symbolic.raw(), &self.pattern.supernodal) else {
+            // A supernodal factor (not used by the eigensolver): the generic path.
             for col in b.chunks_mut(n) {
                 for (x, s) in col.iter_mut().zip(scale) {
                     *x *= s;
@@ -648,7 +710,11 @@ impl Cholesky {
     pub fn solve_lanes<const W: usize>(&self, x: &mut [[f64; W]], scratch: &mut Vec<[f64; W]>) {
         let n = self.pattern.n;
         assert_eq!(x.len(), n, "solve_lanes: x must hold n rows");
-        let SymbolicCholeskyRaw::Simplicial(sym) = self.pattern.symbolic.raw() else {
+        let simplicial = match self.pattern.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(sym) => Some((sym.col_ptr(), sym.row_idx())),
+            SymbolicCholeskyRaw::Supernodal(_) => None,
+        };
+        if simplicial.is_none() && self.pattern.supernodal.is_none() {
             // Not reached (the analysis forces simplicial): the generic path.
             let mut b = vec![0.0; n * W];
             for (i, xi) in x.iter().enumerate() {
@@ -663,9 +729,7 @@ impl Cholesky {
                 }
             }
             return;
-        };
-        let cp = sym.col_ptr();
-        let ri = sym.row_idx();
+        }
         let lv = &self.values;
         let fwd = self.pattern.symbolic.perm().map(|p| p.arrays().0);
         scratch.clear();
@@ -673,9 +737,12 @@ impl Cholesky {
             Some(f) => scratch.extend(f.iter().map(|&r| x[r as usize])),
             None => scratch.extend_from_slice(x),
         }
-        match self.pattern.split {
-            Some(split) => substitute_two_way(cp, ri, lv, &mut scratch[..], split),
-            None => faer::traits::pulp::Arch::new().dispatch(LanesSolve { cp, ri, lv, y: &mut scratch[..] }),
+        match (&self.pattern.supernodal, simplicial) {
+            (Some(sup), _) => substitute_supernodal(sup, lv, &self.inv_diag, &mut scratch[..]),
+            (None, Some((cp, ri))) => {
+                faer::traits::pulp::Arch::new().dispatch(LanesSolve { cp, ri, lv, y: &mut scratch[..] })
+            }
+            (None, None) => {}
         }
         match fwd {
             Some(f) => {
@@ -730,20 +797,33 @@ fn substitute_lanes<const W: usize>(cp: &[u32], ri: &[u32], lv: &[f64], y: &mut 
     }
 }
 
-/// [`substitute_lanes`] for a factor with a [`TwoWay`] split: the two
-/// groups on two threads (the group A and B contributions to the top rows
-/// are summed afterwards in a fixed order, so the result does not depend
-/// on the threads' timing), the top on one.
-fn substitute_two_way<const W: usize>(cp: &[u32], ri: &[u32], lv: &[f64], y: &mut [[f64; W]], split: TwoWay) {
+/// Forward and backward substitution in place on `W` interleaved columns
+/// with a supernodal factor cut by a [`TwoWay`] split: the pieces of the
+/// two groups on two threads (their contributions to the top rows are
+/// summed afterwards in a fixed order, so the result does not depend on
+/// the threads' timing), the top on one.
+fn substitute_supernodal<const W: usize>(sup: &Supernodal, lv: &[f64], inv_diag: &[f64], y: &mut [[f64; W]]) {
     let n = y.len();
-    let (ea, eb) = (split.a, split.a + split.b);
+    let (ea, eb) = (sup.split.a, sup.split.a + sup.split.b);
     let nt = n - eb;
+    let (pa, rest) = sup.pieces.split_at(sup.ends[0]);
+    let (pb, pt) = rest.split_at(sup.ends[1] - sup.ends[0]);
     let (ya, rest) = y.split_at_mut(ea);
-    let (yb, yt) = rest.split_at_mut(split.b);
+    let (yb, yt) = rest.split_at_mut(sup.split.b);
     let arch = faer::traits::pulp::Arch::new();
+    fn group<'a, const W: usize>(
+        (sup, lv, inv_diag): (&'a Supernodal, &'a [f64], &'a [f64]),
+        pieces: &'a [Piece],
+        lo: usize,
+        eb: usize,
+        y: &'a mut [[f64; W]],
+    ) -> Pieces<'a, W> {
+        Pieces { pieces, below: &sup.below, lv, inv_diag, lo, eb, y, max_off: sup.max_off }
+    }
+    let f = (sup, lv, inv_diag);
     let (acc_a, acc_b) = rayon::join(
-        || arch.dispatch(GroupForward { g: Group { cp, ri, lv, lo: 0, eb, y: &mut *ya }, nt }),
-        || arch.dispatch(GroupForward { g: Group { cp, ri, lv, lo: ea, eb, y: &mut *yb }, nt }),
+        || arch.dispatch(PiecesForward { p: group(f, pa, 0, eb, &mut *ya), nt }),
+        || arch.dispatch(PiecesForward { p: group(f, pb, ea, eb, &mut *yb), nt }),
     );
     for ((t, a), b) in yt.iter_mut().zip(&acc_a).zip(&acc_b) {
         for c in 0..W {
@@ -751,99 +831,185 @@ fn substitute_two_way<const W: usize>(cp: &[u32], ri: &[u32], lv: &[f64], y: &mu
         }
     }
     // The top, whose rows are all its own.
-    arch.dispatch(GroupForward { g: Group { cp, ri, lv, lo: eb, eb: n, y: &mut *yt }, nt: 0 });
-    arch.dispatch(GroupBackward { g: Group { cp, ri, lv, lo: eb, eb: n, y: &mut *yt }, top: &[] });
+    arch.dispatch(PiecesForward { p: group(f, pt, eb, n, &mut *yt), nt: 0 });
+    arch.dispatch(PiecesBackward { p: group(f, pt, eb, n, &mut *yt), top: &[] });
     let yt: &[[f64; W]] = yt;
     rayon::join(
-        || arch.dispatch(GroupBackward { g: Group { cp, ri, lv, lo: 0, eb, y: ya }, top: yt }),
-        || arch.dispatch(GroupBackward { g: Group { cp, ri, lv, lo: ea, eb, y: yb }, top: yt }),
+        || arch.dispatch(PiecesBackward { p: group(f, pa, 0, eb, ya), top: yt }),
+        || arch.dispatch(PiecesBackward { p: group(f, pb, ea, eb, yb), top: yt }),
     );
 }
 
-/// Forward substitution of the columns `[lo, lo + y.len())` of one group
-/// (rows `r < eb` are in `y`, at `r − lo`); returns the sums `Σ L_rj y_j`
-/// for the `nt` top rows `r ≥ eb`.
-struct GroupForward<'a, const W: usize> {
-    g: Group<'a, W>,
-    nt: usize,
-}
-
-/// The columns `[lo, lo + y.len())` of a simplicial factor whose rows
-/// `r < eb` are held in `y` (at `r − lo`).
-struct Group<'a, const W: usize> {
-    cp: &'a [u32],
-    ri: &'a [u32],
+/// Pieces of a supernodal factor whose rows `r < eb` are held in `y` (at
+/// `r − lo`).
+struct Pieces<'a, const W: usize> {
+    pieces: &'a [Piece],
+    below: &'a [u32],
     lv: &'a [f64],
+    /// `1 / L_jj` by column.
+    inv_diag: &'a [f64],
     lo: usize,
     eb: usize,
     y: &'a mut [[f64; W]],
+    max_off: usize,
 }
 
-impl<const W: usize> faer::traits::pulp::WithSimd for GroupForward<'_, W> {
+/// `acc + a·x` on interleaved columns (a fused multiply-add per lane
+/// under the dispatched instruction set).
+#[inline(always)]
+fn fma<const W: usize>(a: f64, x: &[f64; W], acc: [f64; W]) -> [f64; W] {
+    std::array::from_fn(|k| a.mul_add(x[k], acc[k]))
+}
+
+/// `Σ_i c[i] g[i]` on interleaved columns, with four partial sums.
+#[inline(always)]
+fn dot_lanes<const W: usize>(c: &[f64], g: &[[f64; W]]) -> [f64; W] {
+    let (mut s0, mut s1, mut s2, mut s3) = ([0.0f64; W], [0.0f64; W], [0.0f64; W], [0.0f64; W]);
+    let (c4, g4) = (c.chunks_exact(4), g.chunks_exact(4));
+    let (cr, gr) = (c4.remainder(), g4.remainder());
+    for (cc, gg) in c4.zip(g4) {
+        s0 = fma(cc[0], &gg[0], s0);
+        s1 = fma(cc[1], &gg[1], s1);
+        s2 = fma(cc[2], &gg[2], s2);
+        s3 = fma(cc[3], &gg[3], s3);
+    }
+    for (&l, gi) in cr.iter().zip(gr) {
+        s0 = fma(l, gi, s0);
+    }
+    std::array::from_fn(|k| (s0[k] + s1[k]) + (s2[k] + s3[k]))
+}
+
+/// Forward substitution of a group's pieces; returns the sums
+/// `Σ L_rj y_j` for the `nt` top rows `r ≥ eb`.
+struct PiecesForward<'a, const W: usize> {
+    p: Pieces<'a, W>,
+    nt: usize,
+}
+
+impl<const W: usize> faer::traits::pulp::WithSimd for PiecesForward<'_, W> {
     type Output = Vec<[f64; W]>;
 
     #[inline(always)]
     fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) -> Self::Output {
-        let Self { g: Group { cp, ri, lv, lo, eb, y }, nt } = self;
+        let Self { p: Pieces { pieces, below, lv, inv_diag, lo, eb, y, max_off }, nt } = self;
         let mut acc = vec![[0.0; W]; nt];
-        for jl in 0..y.len() {
-            let j = lo + jl;
-            let (p0, p1) = (cp[j] as usize, cp[j + 1] as usize);
-            let d = lv[p0];
-            let mut yj = y[jl];
-            for v in &mut yj {
-                *v /= d;
-            }
-            y[jl] = yj;
-            for p in p0 + 1..p1 {
-                let r = ri[p] as usize;
-                let l = lv[p];
-                let t = if r < eb { &mut y[r - lo] } else { &mut acc[r - eb] };
-                if r < eb {
-                    for c in 0..W {
-                        t[c] -= l * yj[c];
-                    }
-                } else {
-                    for c in 0..W {
-                        t[c] += l * yj[c];
-                    }
+        let mut t = vec![[0.0; W]; max_off];
+        for p in pieces {
+            let rows = p.rows();
+            let col = |j: usize| &lv[p.base + (j - p.s0) * rows..][..rows];
+            // The diagonal block: a dense lower triangle.
+            for j in p.j0..p.j1 {
+                let c = col(j);
+                let inv = inv_diag[j];
+                let yj = &mut y[j - lo];
+                *yj = yj.map(|v| v * inv);
+                let yj = *yj;
+                for (yr, &l) in y[j + 1 - lo..p.j1 - lo].iter_mut().zip(&c[j + 1 - p.s0..p.j1 - p.s0]) {
+                    *yr = fma(-l, &yj, *yr);
                 }
+            }
+            // The rows beyond: t = (block of the piece's values) · y_piece,
+            // four columns at a time.
+            let off = p.off();
+            if off == 0 {
+                continue;
+            }
+            let t = &mut t[..off];
+            let o = p.j1 - p.s0;
+            let mut j = p.j0;
+            let first = col(j);
+            let y0 = y[j - lo];
+            for (ti, &l) in t.iter_mut().zip(&first[o..]) {
+                *ti = y0.map(|v| l * v);
+            }
+            j += 1;
+            while j + 4 <= p.j1 {
+                let (c0, c1, c2, c3) = (&col(j)[o..], &col(j + 1)[o..], &col(j + 2)[o..], &col(j + 3)[o..]);
+                let (y0, y1, y2, y3) = (&y[j - lo], &y[j + 1 - lo], &y[j + 2 - lo], &y[j + 3 - lo]);
+                for ((((ti, &l0), &l1), &l2), &l3) in t.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+                    *ti = fma(l3, y3, fma(l2, y2, fma(l1, y1, fma(l0, y0, *ti))));
+                }
+                j += 4;
+            }
+            for j in j..p.j1 {
+                let yj = &y[j - lo];
+                for (ti, &l) in t.iter_mut().zip(&col(j)[o..]) {
+                    *ti = fma(l, yj, *ti);
+                }
+            }
+            let (own, top) = t.split_at(p.local);
+            let mut rows = p.off_rows(below);
+            for (ti, r) in own.iter().zip(rows.by_ref()) {
+                let yr = &mut y[r - lo];
+                *yr = std::array::from_fn(|k| yr[k] - ti[k]);
+            }
+            for (ti, r) in top.iter().zip(rows) {
+                let a = &mut acc[r - eb];
+                *a = std::array::from_fn(|k| a[k] + ti[k]);
             }
         }
         acc
     }
 }
 
-/// Backward substitution of the columns `[lo, lo + y.len())` of one group
-/// (rows `r < eb` are in `y`, at `r − lo`), reading the solved top rows
+/// Backward substitution of a group's pieces, reading the solved top rows
 /// `r ≥ eb` from `top`.
-struct GroupBackward<'a, const W: usize> {
-    g: Group<'a, W>,
+struct PiecesBackward<'a, const W: usize> {
+    p: Pieces<'a, W>,
     top: &'a [[f64; W]],
 }
 
-impl<const W: usize> faer::traits::pulp::WithSimd for GroupBackward<'_, W> {
+impl<const W: usize> faer::traits::pulp::WithSimd for PiecesBackward<'_, W> {
     type Output = ();
 
     #[inline(always)]
     fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) {
-        let Self { g: Group { cp, ri, lv, lo, eb, y }, top } = self;
-        for jl in (0..y.len()).rev() {
-            let j = lo + jl;
-            let (p0, p1) = (cp[j] as usize, cp[j + 1] as usize);
-            let d = lv[p0];
-            let mut acc = [0.0f64; W];
-            for p in p0 + 1..p1 {
-                let r = ri[p] as usize;
-                let l = lv[p];
-                let t = if r < eb { &y[r - lo] } else { &top[r - eb] };
-                for c in 0..W {
-                    acc[c] += l * t[c];
-                }
+        let Self { p: Pieces { pieces, below, lv, inv_diag, lo, eb, y, max_off }, top } = self;
+        let mut g = vec![[0.0; W]; max_off];
+        let width = pieces.iter().map(|p| p.j1 - p.j0).max().unwrap_or(0);
+        let mut beyond = vec![[0.0; W]; width];
+        for p in pieces.iter().rev() {
+            let rows = p.rows();
+            let col = |j: usize| &lv[p.base + (j - p.s0) * rows..][..rows];
+            let off = p.off();
+            let g = &mut g[..off];
+            let (g_own, g_top) = g.split_at_mut(p.local);
+            let mut off_rows = p.off_rows(below);
+            for (gi, r) in g_own.iter_mut().zip(off_rows.by_ref()) {
+                *gi = y[r - lo];
             }
-            let yj = &mut y[jl];
-            for c in 0..W {
-                yj[c] = (yj[c] - acc[c]) / d;
+            for (gi, r) in g_top.iter_mut().zip(off_rows) {
+                *gi = top[r - eb];
+            }
+            let g: &[[f64; W]] = g;
+            // The rows beyond: (block of the piece's values)ᵀ · g, four
+            // columns at a time.
+            let o = p.j1 - p.s0;
+            let beyond = &mut beyond[..p.j1 - p.j0];
+            let mut j = p.j0;
+            while j + 4 <= p.j1 {
+                let (c0, c1, c2, c3) = (&col(j)[o..], &col(j + 1)[o..], &col(j + 2)[o..], &col(j + 3)[o..]);
+                let (mut a0, mut a1, mut a2, mut a3) = ([0.0f64; W], [0.0f64; W], [0.0f64; W], [0.0f64; W]);
+                for ((((gi, &l0), &l1), &l2), &l3) in g.iter().zip(c0).zip(c1).zip(c2).zip(c3) {
+                    a0 = fma(l0, gi, a0);
+                    a1 = fma(l1, gi, a1);
+                    a2 = fma(l2, gi, a2);
+                    a3 = fma(l3, gi, a3);
+                }
+                beyond[j - p.j0..j - p.j0 + 4].copy_from_slice(&[a0, a1, a2, a3]);
+                j += 4;
+            }
+            for j in j..p.j1 {
+                beyond[j - p.j0] = dot_lanes(&col(j)[o..], g);
+            }
+            // The diagonal block, backwards.
+            for j in (p.j0..p.j1).rev() {
+                let c = col(j);
+                let inside = dot_lanes(&c[j + 1 - p.s0..o], &y[j + 1 - lo..p.j1 - lo]);
+                let b = beyond[j - p.j0];
+                let inv = inv_diag[j];
+                let yj = &mut y[j - lo];
+                *yj = std::array::from_fn(|k| (yj[k] - (b[k] + inside[k])) * inv);
             }
         }
     }
@@ -1107,17 +1273,33 @@ mod tests {
         let plain = Cholesky::factor(&a).unwrap();
         let split = Cholesky::factor_two_way(&a).unwrap();
         assert!(split.is_two_way() && !plain.is_two_way());
-        assert!(split.pattern.supernodal.is_some(), "factored through the supernodal analysis");
-        // The gathered supernodal values are the simplicial factor's.
-        let mut simplicial = split.pattern.clone();
-        simplicial.supernodal = None;
-        let reference = simplicial.llt_values(&a).unwrap();
-        let scale = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        assert_eq!(reference.len(), split.values.len());
-        for (x, y) in reference.iter().zip(&split.values) {
-            assert!((x - y).abs() <= 1e-12 * scale, "{x} vs {y}");
-        }
+        let sup = split.pattern.supernodal.as_ref().expect("factored supernodally");
+        assert!(sup.ends[0] > 0 && sup.ends[1] > sup.ends[0] && sup.pieces.len() > sup.ends[1], "three non-empty groups");
         assert_eq!(split.factor_nnz(), plain.factor_nnz(), "a topological reordering keeps the fill");
+        // The supernodal solves are the simplicial factor's of the same
+        // ordering (and faer's own supernodal solve agrees).
+        let mut pattern = split.pattern.clone();
+        pattern.supernodal = None;
+        pattern.split = None;
+        let simplicial = Cholesky::from_pattern(pattern, &a).unwrap();
+        assert!(simplicial.values.len() < split.values.len(), "the supernodal blocks hold explicit zeros");
+        fn check<const W: usize>(f: &Cholesky, g: &Cholesky, n: usize) {
+            let b: Vec<[f64; W]> = (0..n).map(|i| std::array::from_fn(|c| ((i * (c + 3)) as f64 * 0.37).sin())).collect();
+            let (mut x, mut y) = (b.clone(), b.clone());
+            f.solve_lanes(&mut x, &mut Vec::new());
+            g.solve_lanes(&mut y, &mut Vec::new());
+            let scale = y.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (xi, yi) in x.iter().flatten().zip(y.iter().flatten()) {
+                assert!((xi - yi).abs() <= 1e-12 * scale, "{W} lanes: {xi} vs {yi}");
+            }
+        }
+        check::<1>(&split, &simplicial, n);
+        check::<4>(&split, &simplicial, n);
+        check::<8>(&split, &simplicial, n);
+        let b = rhs(n, 3);
+        let (x, y) = (split.solve(&b), plain.solve(&b));
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(x.iter().zip(&y).all(|(p, q)| (p - q).abs() <= 1e-12 * scale), "solve_many on the supernodal factor");
         let cols: Vec<Vec<f64>> = (0..3).map(|k| rhs(n, 5 + k)).collect();
         let lanes: Vec<[f64; 3]> = (0..n).map(|i| [cols[0][i], cols[1][i], cols[2][i]]).collect();
         let solve_on = |threads: usize| {
