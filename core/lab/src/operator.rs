@@ -29,6 +29,7 @@
 
 use dynmesh_mesh::CsrMatrix;
 use dynmesh_spectral::{Cholesky, mass_plus_stiffness};
+use rayon::prelude::*;
 
 use crate::LabError;
 
@@ -362,10 +363,18 @@ fn pcg_lanes<const W: usize>(
     }
     let mut x = vec![[0.0; W]; n];
     let mut r = b.to_vec();
+    // The products 𝒜u, side by side (the orthogonalisation below keeps
+    // `au = 𝒜u` by combining both alike).
+    let products: Vec<Vec<Lanes<W>>> = basis
+        .par_iter()
+        .map(|u| {
+            let (mut au, mut t) = (vec![[0.0; W]; n], vec![[0.0; W]; n]);
+            op.apply_lanes(u, &mut au, &mut t);
+            au
+        })
+        .collect();
     let mut q_prev: Vec<(Vec<Lanes<W>>, Vec<Lanes<W>>)> = Vec::with_capacity(basis.len());
-    for mut u in basis {
-        let mut au = vec![[0.0; W]; n];
-        op.apply_lanes(&u, &mut au, &mut t);
+    for (mut u, mut au) in basis.into_iter().zip(products) {
         let start_norm = dots(&u, &au);
         for (q, aq) in &q_prev {
             let beta = dots(q, &au);
