@@ -39,7 +39,7 @@ pub const CG_TOLERANCE: f64 = 1e-8;
 /// than this share of its squared 𝒜-norm adds nothing and is dropped (the
 /// Gram matrix of the start, in double precision, resolves shares down to
 /// about 10⁻¹⁴).
-const GALERKIN_DROP: f64 = 1e-12;
+const GALERKIN_DROP: f64 = 1e-13;
 
 /// Iterations after which the solve is declared failed (the bound on the
 /// condition number makes ~15 the most ever needed at the tolerance).
