@@ -21,11 +21,12 @@
 //! of [`CG_TOLERANCE`]: the solution of the spec's system, at a fraction of
 //! the cost of factoring it. The three components are solved in one run
 //! (interleaved columns: a triangular solve reads the factor once for all
-//! of them), starting from the better of the last velocity and its linear
-//! extrapolation. The one-ring factors are ordered for two-thread
-//! triangular solves (`Cholesky::factor_two_way`), the two factors of `P`
-//! are computed side by side, and they reuse their symbolic analysis while
-//! the topology is unchanged.
+//! of them), starting from the Galerkin solution in the span of the last
+//! velocities (see [`VelocitySolver`]). The one-ring factors are
+//! supernodal and ordered for two-thread triangular solves
+//! (`Cholesky::factor_two_way`), the two factors of `P` are computed side
+//! by side, and they reuse their symbolic analysis while the topology is
+//! unchanged.
 
 use dynmesh_mesh::CsrMatrix;
 use dynmesh_spectral::{Cholesky, mass_plus_stiffness};
