@@ -45,17 +45,7 @@ pub fn regularize(sim: &mut Simulator, first_done: bool) -> Result<usize, LabErr
         if passes >= 1 && (min_q >= threshold || passes >= max_passes) {
             break;
         }
-        let pass = Pass::plan(conn, geom, &state.positions, lambda);
-        let before = geom.integral(&state.c);
-        let geom_old: &Geometry = geom;
-        let conn_ref: &Connectivity = conn;
-        // The new geometry and the transport of the carried fields (which
-        // reads the old one) run side by side.
-        let (g_new, strain) =
-            rayon::join(|| Geometry::new(conn_ref, &pass.new_x), || pass.transport(conn_ref, geom_old, state));
-        let g_new = g_new?;
-        pass.finish(state, geom, &g_new, strain, before);
-        *geom = g_new;
+        *geom = Pass::plan(conn, geom, &state.positions, lambda).run(conn, geom, state, |_| Ok(()))?;
         passes += 1;
     }
     Ok(passes)
@@ -67,7 +57,7 @@ pub fn regularize(sim: &mut Simulator, first_done: bool) -> Result<usize, LabErr
 pub struct Pass {
     u: Vec<[f64; 3]>,
     /// The positions after the pass.
-    pub new_x: Vec<[f64; 3]>,
+    new_x: Vec<[f64; 3]>,
 }
 
 impl Pass {
@@ -87,11 +77,37 @@ impl Pass {
         Self { u, new_x }
     }
 
+    /// Runs the pass planned on `geom`: the geometry of the new positions
+    /// is computed beside `beside(state)` (work on the old geometry that
+    /// must precede the transport; the simulator's regulator update) and
+    /// the transport of the carried fields; then the state is moved over.
+    /// Returns the new geometry.
+    pub fn run(
+        self,
+        conn: &Connectivity,
+        geom: &Geometry,
+        state: &mut State,
+        beside: impl FnOnce(&mut State) -> Result<(), LabError> + Send,
+    ) -> Result<Geometry, LabError> {
+        let (g_new, rest) = rayon::join(
+            || Geometry::new(conn, &self.new_x),
+            || -> Result<_, LabError> {
+                beside(state)?;
+                let before = geom.integral(&state.c);
+                Ok((self.transport(conn, geom, state), before))
+            },
+        );
+        let (strain, before) = rest?;
+        let g_new = g_new?;
+        self.finish(state, geom, &g_new, strain, before);
+        Ok(g_new)
+    }
+
     /// Transports `c` and `c_eq` on the old geometry, and returns the
     /// transported curvature strain `C0 − 2H` when there is a `C0` field
     /// (the rest lengths carry `ℓ/ℓ0` the same way: the mesh motion moves
     /// no material and must not create bending stress).
-    pub fn transport(&self, conn: &Connectivity, geom: &Geometry, state: &mut State) -> Option<Vec<f64>> {
+    fn transport(&self, conn: &Connectivity, geom: &Geometry, state: &mut State) -> Option<Vec<f64>> {
         transport(conn, geom, &self.u, &mut state.c);
         transport(conn, geom, &self.u, &mut state.c_eq);
         state.c0_field.as_ref().map(|c0| {
@@ -105,7 +121,7 @@ impl Pass {
     /// geometry is `g_new`: `C0` from the transported strain, `∫ c dA`
     /// restored to `before` by a uniform factor, the rest lengths and areas
     /// scaled with the mesh.
-    pub fn finish(self, state: &mut State, geom: &Geometry, g_new: &Geometry, strain: Option<Vec<f64>>, before: f64) {
+    fn finish(self, state: &mut State, geom: &Geometry, g_new: &Geometry, strain: Option<Vec<f64>>, before: f64) {
         if let (Some(c0), Some(strain)) = (state.c0_field.as_mut(), strain) {
             for ((c, s), h) in c0.iter_mut().zip(&strain).zip(&g_new.mean_curvature) {
                 *c = 2.0 * h + s;

@@ -501,19 +501,8 @@ impl Simulator {
         // the new geometry of the first ALE pass, which does not read it.
         let first_pass = if lambda > 0.0 {
             let pass = ale::Pass::plan(&self.conn, &moved, &self.state.positions, lambda);
-            let (conn, state, params, diffusion) = (&self.conn, &mut self.state, &self.params, &mut self.diffusion);
-            let (g_pass, rest) = rayon::join(
-                || Geometry::new(conn, &pass.new_x),
-                || -> Result<_, LabError> {
-                    regulate(params, &moved, state, diffusion, dt)?;
-                    let before = moved.integral(&state.c);
-                    Ok((pass.transport(conn, &moved, state), before))
-                },
-            );
-            let (strain, before) = rest?;
-            let g_pass = g_pass?;
-            pass.finish(&mut self.state, &moved, &g_pass, strain, before);
-            self.geom = g_pass;
+            let (params, diffusion) = (&self.params, &mut self.diffusion);
+            self.geom = pass.run(&self.conn, &moved, &mut self.state, |state| regulate(params, &moved, state, diffusion, dt))?;
             true
         } else {
             self.geom = moved;
