@@ -67,11 +67,9 @@ pub(crate) struct Pattern {
     col_ptr: Vec<u32>,
     row_idx: Arc<[u32]>,
     symbolic: Arc<SymbolicCholesky<u32>>,
-    /// The two-way split of the elimination tree, when the ordering was
-    /// built for it ([`Pattern::new_two_way`]).
-    split: Option<TwoWay>,
-    /// A supernodal analysis of the same ordering: when present, the
-    /// factor's values are supernodal (see [`Supernodal`]).
+    /// A supernodal analysis of the same ordering, cut by its two-way split
+    /// ([`Pattern::new_two_way`]): when present, the factor's values are
+    /// supernodal (see [`Supernodal`]).
     supernodal: Option<Supernodal>,
 }
 
@@ -143,21 +141,12 @@ impl Pattern {
     pub(crate) fn new(a: &CsrMatrix) -> Result<Self, SpectralError> {
         let col_ptr = checked_col_ptr(a)?;
         let n = a.n_rows();
-        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, a.col_idx());
-        let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
-            ..Default::default()
-        };
-        let symbolic =
-            factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, params).map_err(
-                |e| SpectralError::Factorization(format!("symbolic analysis failed: {e:?}")),
-            )?;
+        let symbolic = analyse(&col_ptr, a, SymmetricOrdering::Amd, SupernodalThreshold::FORCE_SIMPLICIAL)?;
         Ok(Self {
             n,
             col_ptr,
             row_idx: a.col_idx().into(),
             symbolic: Arc::new(symbolic),
-            split: None,
             supernodal: None,
         })
     }
@@ -183,14 +172,9 @@ impl Pattern {
         for (k, &r) in new_fwd.iter().enumerate() {
             new_inv[r as usize] = k as u32;
         }
-        let sym_a = SymbolicSparseColMatRef::new_checked(n, n, &amd.col_ptr, None, a.col_idx());
-        let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
-            ..Default::default()
-        };
         let perm = faer::perm::PermRef::new_checked(&new_fwd, &new_inv, n);
-        let symbolic = factorize_symbolic_cholesky(sym_a, Side::Upper, SymmetricOrdering::Custom(perm), params)
-            .map_err(|e| SpectralError::Factorization(format!("symbolic analysis failed: {e:?}")))?;
+        let symbolic =
+            analyse(&amd.col_ptr, a, SymmetricOrdering::Custom(perm), SupernodalThreshold::FORCE_SIMPLICIAL)?;
         // Keep the split only when the factor has the block structure (and
         // the fill of the AMD ordering).
         let SymbolicCholeskyRaw::Simplicial(s2) = symbolic.raw() else {
@@ -206,15 +190,11 @@ impl Pattern {
         if !blocked || symbolic.len_val() != amd.symbolic.len_val() {
             return Ok(amd);
         }
-        let mut pattern = Self { symbolic: Arc::new(symbolic), split: Some(split), ..amd };
-        match pattern.supernodal_for(a, perm, split)? {
-            Some(sup) => {
-                pattern.supernodal = Some(sup);
-                Ok(pattern)
-            }
-            // The split's solves are supernodal only.
-            None => Ok(Self { split: None, ..pattern }),
-        }
+        let mut pattern = Self { symbolic: Arc::new(symbolic), ..amd };
+        // The split's solves are supernodal only: without a supernodal
+        // analysis the reordered pattern solves on one thread.
+        pattern.supernodal = pattern.supernodal_for(a, perm, split)?;
+        Ok(pattern)
     }
 
     /// The supernodal analysis of `a` in the ordering `perm` of this
@@ -228,13 +208,7 @@ impl Pattern {
         split: TwoWay,
     ) -> Result<Option<Supernodal>, SpectralError> {
         let n = self.n;
-        let sym_a = SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, a.col_idx());
-        let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-            ..Default::default()
-        };
-        let sn = factorize_symbolic_cholesky(sym_a, Side::Upper, SymmetricOrdering::Custom(perm), params)
-            .map_err(|e| SpectralError::Factorization(format!("symbolic analysis failed: {e:?}")))?;
+        let sn = analyse(&self.col_ptr, a, SymmetricOrdering::Custom(perm), SupernodalThreshold::FORCE_SUPERNODAL)?;
         let SymbolicCholeskyRaw::Supernodal(sup) = sn.raw() else {
             return Ok(None);
         };
@@ -366,6 +340,21 @@ impl Pattern {
         };
         col_ptr.windows(2).map(move |w| values[w[0] as usize])
     }
+}
+
+/// faer's symbolic Cholesky analysis of the pattern of `a` (column
+/// pointers `col_ptr`) in `ordering`, simplicial or supernodal by `kind`.
+fn analyse(
+    col_ptr: &[u32],
+    a: &CsrMatrix,
+    ordering: SymmetricOrdering<'_, u32>,
+    kind: SupernodalThreshold,
+) -> Result<SymbolicCholesky<u32>, SpectralError> {
+    let n = a.n_rows();
+    let sym = SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, a.col_idx());
+    let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: kind, ..Default::default() };
+    factorize_symbolic_cholesky(sym, Side::Upper, ordering, params)
+        .map_err(|e| SpectralError::Factorization(format!("symbolic analysis failed: {e:?}")))
 }
 
 /// faer's numeric `LLᵀ` (sequential) of `a` on `symbolic` into `values`.
@@ -556,7 +545,7 @@ impl Cholesky {
     /// Whether the solves of this factor run on two threads (see
     /// [`Cholesky::factor_two_way`]).
     pub fn is_two_way(&self) -> bool {
-        self.pattern.split.is_some()
+        self.pattern.supernodal.is_some()
     }
 
     /// Factors `a`, reusing the symbolic analysis of `self` when `a` has the
@@ -710,26 +699,30 @@ impl Cholesky {
     pub fn solve_lanes<const W: usize>(&self, x: &mut [[f64; W]], scratch: &mut Vec<[f64; W]>) {
         let n = self.pattern.n;
         assert_eq!(x.len(), n, "solve_lanes: x must hold n rows");
-        let simplicial = match self.pattern.symbolic.raw() {
-            SymbolicCholeskyRaw::Simplicial(sym) => Some((sym.col_ptr(), sym.row_idx())),
-            SymbolicCholeskyRaw::Supernodal(_) => None,
-        };
-        if simplicial.is_none() && self.pattern.supernodal.is_none() {
-            // Not reached (the analysis forces simplicial): the generic path.
-            let mut b = vec![0.0; n * W];
-            for (i, xi) in x.iter().enumerate() {
-                for c in 0..W {
-                    b[i + c * n] = xi[c];
-                }
-            }
-            self.solve_many(&mut b, W);
-            for (i, xi) in x.iter_mut().enumerate() {
-                for c in 0..W {
-                    xi[c] = b[i + c * n];
-                }
-            }
-            return;
+        enum Substitution<'a> {
+            Supernodal(&'a Supernodal),
+            Simplicial(&'a [u32], &'a [u32]),
         }
+        let how = match (&self.pattern.supernodal, self.pattern.symbolic.raw()) {
+            (Some(sup), _) => Substitution::Supernodal(sup),
+            (None, SymbolicCholeskyRaw::Simplicial(sym)) => Substitution::Simplicial(sym.col_ptr(), sym.row_idx()),
+            (None, SymbolicCholeskyRaw::Supernodal(_)) => {
+                // Not reached (the analysis forces simplicial): the generic path.
+                let mut b = vec![0.0; n * W];
+                for (i, xi) in x.iter().enumerate() {
+                    for c in 0..W {
+                        b[i + c * n] = xi[c];
+                    }
+                }
+                self.solve_many(&mut b, W);
+                for (i, xi) in x.iter_mut().enumerate() {
+                    for c in 0..W {
+                        xi[c] = b[i + c * n];
+                    }
+                }
+                return;
+            }
+        };
         let lv = &self.values;
         let fwd = self.pattern.symbolic.perm().map(|p| p.arrays().0);
         scratch.clear();
@@ -737,12 +730,11 @@ impl Cholesky {
             Some(f) => scratch.extend(f.iter().map(|&r| x[r as usize])),
             None => scratch.extend_from_slice(x),
         }
-        match (&self.pattern.supernodal, simplicial) {
-            (Some(sup), _) => substitute_supernodal(sup, lv, &self.inv_diag, &mut scratch[..]),
-            (None, Some((cp, ri))) => {
+        match how {
+            Substitution::Supernodal(sup) => substitute_supernodal(sup, lv, &self.inv_diag, &mut scratch[..]),
+            Substitution::Simplicial(cp, ri) => {
                 faer::traits::pulp::Arch::new().dispatch(LanesSolve { cp, ri, lv, y: &mut scratch[..] })
             }
-            (None, None) => {}
         }
         match fwd {
             Some(f) => {
@@ -1280,7 +1272,6 @@ mod tests {
         // ordering (and faer's own supernodal solve agrees).
         let mut pattern = split.pattern.clone();
         pattern.supernodal = None;
-        pattern.split = None;
         let simplicial = Cholesky::from_pattern(pattern, &a).unwrap();
         assert!(simplicial.values.len() < split.values.len(), "the supernodal blocks hold explicit zeros");
         fn check<const W: usize>(f: &Cholesky, g: &Cholesky, n: usize) {
