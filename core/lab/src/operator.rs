@@ -98,6 +98,18 @@ impl StiffOperator<'_> {
         }
     }
 
+    /// `𝒜u` for every `u` of `basis`, side by side (rayon).
+    fn products<const W: usize>(&self, basis: &[&[Lanes<W>]]) -> Vec<Vec<Lanes<W>>> {
+        basis
+            .par_iter()
+            .map(|u| {
+                let (mut au, mut t) = (vec![[0.0; W]; u.len()], vec![[0.0; W]; u.len()]);
+                self.apply_lanes(u, &mut au, &mut t);
+                au
+            })
+            .collect()
+    }
+
     /// `y = 𝒜 x` on interleaved columns (`t` is scratch).
     fn apply_lanes<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>], t: &mut [Lanes<W>]) {
         spmv_lanes(self.w, x, t);
@@ -308,14 +320,15 @@ impl VelocitySolver {
                     })
                     .collect()
             };
-            let basis: Vec<Vec<Lanes<8>>> = guesses.iter().map(|g| join(g)).collect();
-            let (x, it) = pcg_lanes(op, pre, &rhs, basis, true)?;
+            let joined: Vec<Vec<Lanes<8>>> = guesses.iter().map(|g| join(g)).collect();
+            let basis: Vec<&[Lanes<8>]> = joined.iter().map(Vec::as_slice).collect();
+            let (x, it) = pcg_lanes(op, pre, &rhs, &basis, true)?;
             self.iterations += it as u64;
             self.pressure_response = x.iter().map(|l| [l[4], l[5], l[6], 0.0]).collect();
             x.iter().map(|l| [l[0], l[1], l[2], 0.0]).collect::<Vec<Lanes<4>>>()
         } else {
-            let basis: Vec<Vec<Lanes<4>>> = guesses.into_iter().cloned().collect();
-            let (x, it) = pcg_lanes(op, pre, &interleave(b), basis, false)?;
+            let basis: Vec<&[Lanes<4>]> = guesses.iter().map(|g| g.as_slice()).collect();
+            let (x, it) = pcg_lanes(op, pre, &interleave(b), &basis, false)?;
             self.iterations += it as u64;
             x
         };
@@ -337,7 +350,7 @@ fn pcg_lanes<const W: usize>(
     op: &StiffOperator<'_>,
     pre: &Preconditioner,
     b: &[Lanes<W>],
-    basis: Vec<Vec<Lanes<W>>>,
+    basis: &[&[Lanes<W>]],
     try_preconditioned: bool,
 ) -> Result<(Vec<Lanes<W>>, usize), LabError> {
     let mut scratch = Vec::new();
@@ -355,21 +368,14 @@ fn pcg_lanes<const W: usize>(
     let bn = dots(b, b).map(f64::sqrt);
     // The start: the Galerkin solution in the span of the basis (see
     // `galerkin_start`).
-    let mut basis: Vec<Vec<Lanes<W>>> = basis.into_iter().filter(|v| v.len() == n).collect();
-    if try_preconditioned || basis.is_empty() {
+    let mut basis: Vec<&[Lanes<W>]> = basis.iter().copied().filter(|v| v.len() == n).collect();
+    let preconditioned = (try_preconditioned || basis.is_empty()).then(|| {
         let mut x = b.to_vec();
         pre.apply(&mut x, scratch);
-        basis.push(x);
-    }
-    // The products 𝒜u, side by side.
-    let products: Vec<Vec<Lanes<W>>> = basis
-        .par_iter()
-        .map(|u| {
-            let (mut au, mut t) = (vec![[0.0; W]; n], vec![[0.0; W]; n]);
-            op.apply_lanes(u, &mut au, &mut t);
-            au
-        })
-        .collect();
+        x
+    });
+    basis.extend(preconditioned.as_deref());
+    let products = op.products(&basis);
     let (mut x, mut r) = galerkin_start(&basis, &products, b);
     let done = |r: &[Lanes<W>]| -> bool {
         let rn = dots(r, r);
@@ -427,7 +433,7 @@ fn pcg_lanes<const W: usize>(
 /// of the many of a Gram–Schmidt orthogonalisation; the scaled pivots of
 /// the velocity histories stay above 10⁻⁷, where `G` is accurate.
 fn galerkin_start<const W: usize>(
-    basis: &[Vec<Lanes<W>>],
+    basis: &[&[Lanes<W>]],
     products: &[Vec<Lanes<W>>],
     b: &[Lanes<W>],
 ) -> (Vec<Lanes<W>>, Vec<Lanes<W>>) {
@@ -660,15 +666,8 @@ mod tests {
         };
         let (u1, u2, u3) = (field(0.11), field(0.37), field(0.53));
         let sum: Vec<Lanes<4>> = u1.iter().zip(&u2).map(|(a, b)| std::array::from_fn(|c| a[c] + 2.0 * b[c])).collect();
-        let basis = vec![u1, u2, sum, u3];
-        let products: Vec<Vec<Lanes<4>>> = basis
-            .iter()
-            .map(|u| {
-                let (mut au, mut t) = (vec![[0.0; 4]; n], vec![[0.0; 4]; n]);
-                op.apply_lanes(u, &mut au, &mut t);
-                au
-            })
-            .collect();
+        let basis: Vec<&[Lanes<4>]> = vec![&u1, &u2, &sum, &u3];
+        let products = op.products(&basis);
         let b = field(0.71);
         let (x, r) = galerkin_start(&basis, &products, &b);
         let mut ax = vec![[0.0; 4]; n];
