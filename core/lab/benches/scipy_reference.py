@@ -3,8 +3,8 @@ bench on a shared machine: scipy's `eigsh` for the 100 lowest
 Laplace-Beltrami eigenpairs of camel frame 0 (cotangent stiffness, lumped
 mass, shift-invert at sigma = -0.01, as pyFM calls it), the figure the
 functional-map issue quotes for this machine (0.50 s per frame). Run it
-alternately with the bench; the step rates of the minutes in which it takes
-about 0.50 s are those of the machine the goals were set on.
+alternately with the bench: it tells how fast the shared machine is in
+those minutes compared with when the issue's figures were taken.
 
     pip install numpy scipy
     python core/lab/benches/scipy_reference.py [OBJ] [REPEATS]
@@ -38,7 +38,6 @@ def read_obj(path):
 
 def laplacian(v, f):
     n = len(v)
-    w = sp.csr_matrix((n, n))
     rows, cols, vals = [], [], []
     for k in range(3):
         i, j, o = f[:, k], f[:, (k + 1) % 3], f[:, (k + 2) % 3]
