@@ -42,6 +42,13 @@ pub const CG_TOLERANCE: f64 = 1e-8;
 /// about 10⁻¹⁴).
 const GALERKIN_DROP: f64 = 1e-13;
 
+/// Rows per block of the Galerkin start's passes (a block of the basis and
+/// its products stays in the first-level cache).
+const GALERKIN_BLOCK: usize = 256;
+
+/// Rows per block of the parallel operator products.
+const APPLY_BLOCK: usize = 1024;
+
 /// Iterations after which the solve is declared failed (the bound on the
 /// condition number makes ~15 the most ever needed at the tolerance).
 pub const MAX_CG_ITERATIONS: usize = 200;
@@ -62,22 +69,6 @@ pub struct StiffOperator<'a> {
     pub c1: f64,
     /// Coefficient of `W M⁻¹ W` (≥ 0: implicit bending).
     pub c2: f64,
-}
-
-/// `y = W x` on interleaved columns.
-fn spmv_lanes<const W: usize>(w: &CsrMatrix, x: &[Lanes<W>], y: &mut [Lanes<W>]) {
-    let (rp, ci, va) = (w.row_ptr(), w.col_idx(), w.values());
-    for (i, yi) in y.iter_mut().enumerate() {
-        let mut acc = [0.0; W];
-        for p in rp[i]..rp[i + 1] {
-            let v = va[p];
-            let xj = &x[ci[p] as usize];
-            for c in 0..W {
-                acc[c] += v * xj[c];
-            }
-        }
-        *yi = acc;
-    }
 }
 
 impl StiffOperator<'_> {
@@ -112,29 +103,80 @@ impl StiffOperator<'_> {
 
     /// `y = 𝒜 x` on interleaved columns (`t` is scratch).
     fn apply_lanes<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>], t: &mut [Lanes<W>]) {
-        spmv_lanes(self.w, x, t);
-        if self.c2 != 0.0 {
-            for (ti, m) in t.iter_mut().zip(self.mass) {
-                for v in ti.iter_mut() {
-                    *v /= m;
+        self.apply_rows(x, y, t, false);
+    }
+
+    /// [`StiffOperator::apply_lanes`] with blocks of rows side by side
+    /// (rayon): the products of the conjugate-gradient iterations, which
+    /// nothing else runs beside. Every row is computed as on one thread.
+    fn apply_lanes_par<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>], t: &mut [Lanes<W>]) {
+        self.apply_rows(x, y, t, true);
+    }
+
+    /// Two row passes, each a product by `W` and a row-wise update of the
+    /// same block: `t = M⁻¹ W x`, then `y = ξ M x + c₁ M t + c₂ W t`
+    /// (`W x = M t`); with `c₂ = 0`, `y = ξ M x + c₁ W x` in one.
+    fn apply_rows<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>], t: &mut [Lanes<W>], par: bool) {
+        let (xi, c1, c2, mass) = (self.xi, self.c1, self.c2, self.mass);
+        if c2 != 0.0 {
+            for_blocks(t, par, |i0, tb| {
+                spmv_rows(self.w, x, tb, i0);
+                for (ti, m) in tb.iter_mut().zip(&mass[i0..]) {
+                    for v in ti.iter_mut() {
+                        *v /= m;
+                    }
                 }
-            }
-            spmv_lanes(self.w, t, y);
-            // y = c2·W M⁻¹ W x; t = M⁻¹ W x, so W x = M t.
-            for i in 0..y.len() {
-                let m = self.mass[i];
-                for c in 0..W {
-                    y[i][c] = self.xi * m * x[i][c] + self.c1 * m * t[i][c] + self.c2 * y[i][c];
+            });
+            let t = &*t;
+            for_blocks(y, par, |i0, yb| {
+                spmv_rows(self.w, t, yb, i0);
+                for (o, yi) in yb.iter_mut().enumerate() {
+                    let (i, m) = (i0 + o, mass[i0 + o]);
+                    for c in 0..W {
+                        yi[c] = xi * m * x[i][c] + c1 * m * t[i][c] + c2 * yi[c];
+                    }
                 }
-            }
+            });
         } else {
-            for i in 0..y.len() {
-                let m = self.mass[i];
-                for c in 0..W {
-                    y[i][c] = self.xi * m * x[i][c] + self.c1 * t[i][c];
+            for_blocks(y, par, |i0, yb| {
+                spmv_rows(self.w, x, yb, i0);
+                for (o, yi) in yb.iter_mut().enumerate() {
+                    let (i, m) = (i0 + o, mass[i0 + o]);
+                    for c in 0..W {
+                        yi[c] = xi * m * x[i][c] + c1 * yi[c];
+                    }
                 }
+            });
+        }
+    }
+}
+
+/// `y = (W x)` on the rows `i0..i0 + y.len()`, interleaved columns.
+#[inline(always)]
+fn spmv_rows<const W: usize>(w: &CsrMatrix, x: &[Lanes<W>], y: &mut [Lanes<W>], i0: usize) {
+    let (rp, ci, va) = (w.row_ptr(), w.col_idx(), w.values());
+    for (o, yi) in y.iter_mut().enumerate() {
+        let i = i0 + o;
+        let mut acc = [0.0; W];
+        for p in rp[i]..rp[i + 1] {
+            let v = va[p];
+            let xj = &x[ci[p] as usize];
+            for c in 0..W {
+                acc[c] += v * xj[c];
             }
         }
+        *yi = acc;
+    }
+}
+
+/// `f(i0, block)` for the blocks of [`APPLY_BLOCK`] rows of `out` (block
+/// `block` starting at row `i0`), side by side with `par`, else as one block.
+#[inline(always)]
+fn for_blocks<const W: usize, F: Fn(usize, &mut [Lanes<W>]) + Sync>(out: &mut [Lanes<W>], par: bool, f: F) {
+    if par {
+        out.par_chunks_mut(APPLY_BLOCK).enumerate().for_each(|(j, b)| f(j * APPLY_BLOCK, b));
+    } else {
+        f(0, out);
     }
 }
 
@@ -391,7 +433,7 @@ fn pcg_lanes<const W: usize>(
     let mut ap = vec![[0.0; W]; n];
     let mut t = vec![[0.0; W]; n];
     for it in 1..=MAX_CG_ITERATIONS {
-        op.apply_lanes(&p, &mut ap, &mut t);
+        op.apply_lanes_par(&p, &mut ap, &mut t);
         let pap = dots(&p, &ap);
         let alpha: Lanes<W> = std::array::from_fn(|c| if pap[c] > 0.0 { rz[c] / pap[c] } else { 0.0 });
         if (0..W).any(|c| pap[c] < 0.0 || pap[c].is_nan()) {
@@ -439,21 +481,50 @@ fn galerkin_start<const W: usize>(
 ) -> (Vec<Lanes<W>>, Vec<Lanes<W>>) {
     let k = basis.len();
     let n = b.len();
-    // g[p·k + q] = u_pᵀ 𝒜 u_q for p ≤ q; c[p] = u_pᵀ b.
-    let mut g = vec![[0.0f64; W]; k * k];
-    let mut c = vec![[0.0f64; W]; k];
-    for i in 0..n {
-        for p in 0..k {
-            let up = &basis[p][i];
-            for q in p..k {
-                let aq = &products[q][i];
-                let gpq = &mut g[p * k + q];
-                for l in 0..W {
-                    gpq[l] += up[l] * aq[l];
+    // g[p·k + q] = u_pᵀ 𝒜 u_q for p ≤ q; c[p] = u_pᵀ b: per block of rows
+    // (fixed blocks, summed in order: the same bits on any thread count),
+    // each entry a dot product with its accumulator in registers.
+    let partial = |rows: std::ops::Range<usize>| -> (Vec<Lanes<W>>, Vec<Lanes<W>>) {
+        let mut g = vec![[0.0f64; W]; k * k];
+        let mut c = vec![[0.0f64; W]; k];
+        // Four accumulators: independent chains of additions.
+        let dot = |x: &[Lanes<W>], y: &[Lanes<W>]| -> Lanes<W> {
+            let mut acc = [[0.0f64; W]; 4];
+            let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
+            let (xr, yr) = (xc.remainder(), yc.remainder());
+            for (a4, b4) in xc.zip(yc) {
+                for j in 0..4 {
+                    for l in 0..W {
+                        acc[j][l] += a4[j][l] * b4[j][l];
+                    }
                 }
             }
+            for (j, (a, b)) in xr.iter().zip(yr).enumerate() {
+                for l in 0..W {
+                    acc[j][l] += a[l] * b[l];
+                }
+            }
+            std::array::from_fn(|l| (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]))
+        };
+        for p in 0..k {
+            let up = &basis[p][rows.clone()];
+            for q in p..k {
+                g[p * k + q] = dot(up, &products[q][rows.clone()]);
+            }
+            c[p] = dot(up, &b[rows.clone()]);
+        }
+        (g, c)
+    };
+    let blocks: Vec<_> = (0..n.div_ceil(GALERKIN_BLOCK))
+        .into_par_iter()
+        .map(|j| partial(j * GALERKIN_BLOCK..((j + 1) * GALERKIN_BLOCK).min(n)))
+        .collect();
+    let mut g = vec![[0.0f64; W]; k * k];
+    let mut c = vec![[0.0f64; W]; k];
+    for (gb, cb) in &blocks {
+        for (s, t) in g.iter_mut().zip(gb).chain(c.iter_mut().zip(cb)) {
             for l in 0..W {
-                c[p][l] += up[l] * b[i][l];
+                s[l] += t[l];
             }
         }
     }
@@ -509,15 +580,19 @@ fn galerkin_start<const W: usize>(
     }
     let mut x = vec![[0.0f64; W]; n];
     let mut r = b.to_vec();
-    for i in 0..n {
-        for p in 0..k {
-            let (up, aup) = (&basis[p][i], &products[p][i]);
-            for l in 0..W {
-                x[i][l] += y[p][l] * up[l];
-                r[i][l] -= y[p][l] * aup[l];
+    x.par_chunks_mut(GALERKIN_BLOCK).zip(r.par_chunks_mut(GALERKIN_BLOCK)).enumerate().for_each(|(j, (xs, rs))| {
+        let i0 = j * GALERKIN_BLOCK;
+        for (o, (xi, ri)) in xs.iter_mut().zip(rs.iter_mut()).enumerate() {
+            let i = i0 + o;
+            for p in 0..k {
+                let (up, aup) = (&basis[p][i], &products[p][i]);
+                for l in 0..W {
+                    xi[l] += y[p][l] * up[l];
+                    ri[l] -= y[p][l] * aup[l];
+                }
             }
         }
-    }
+    });
     (x, r)
 }
 
