@@ -13,7 +13,9 @@
 //! [`Cholesky::factor_two_way`] (the simulator's preconditioners) is
 //! supernodal instead: faer's supernodal numeric factorisation (dense
 //! kernels: 2–3× faster on one-ring matrices of 2,562–10,242 vertices) in
-//! an ordering whose elimination tree splits into two halves, and its own
+//! a nested-dissection ordering (`crate::dissection`: 14% fewer factor
+//! entries and 43% fewer factorisation flops than AMD at 10,242 vertices)
+//! rearranged so that its elimination tree splits into two halves, and its own
 //! triangular solves on interleaved columns ([`Cholesky::solve_lanes`]),
 //! which run the halves on two threads and treat every supernode as a
 //! dense block (one row index per block row instead of one per entry).
@@ -33,6 +35,7 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
 use crate::SpectralError;
+use crate::dissection::nested_dissection;
 
 /// Checks that `a` is square and finite and returns its column pointers as
 /// `u32` (faer wants one index type for pointers and indices).
@@ -58,7 +61,7 @@ fn checked_col_ptr(a: &CsrMatrix) -> Result<Vec<u32>, SpectralError> {
     Ok(a.row_ptr().iter().map(|&p| p as u32).collect())
 }
 
-/// Symbolic analysis (AMD ordering + elimination tree, simplicial) of a
+/// Symbolic analysis (fill-reducing ordering + elimination tree, simplicial) of a
 /// symmetric sparsity pattern, shared by the `LLᵀ` and `LDLᵀ` numeric
 /// factorisations of matrices with that pattern.
 #[derive(Debug, Clone)]
@@ -151,22 +154,42 @@ impl Pattern {
         })
     }
 
-    /// Like [`Pattern::new`], with the AMD ordering rearranged (a
+    /// [`Pattern::new`], or the same analysis in the nested-dissection
+    /// order of the graph of `a` (`crate::dissection`) when that has the
+    /// smaller factor (on mesh matrices: 6% fewer entries, 30% fewer
+    /// factorisation flops at 2,562 vertices; 14% and 43% at 10,242).
+    fn nested_or_amd(a: &CsrMatrix) -> Result<Self, SpectralError> {
+        let amd = Self::new(a)?;
+        let n = amd.n;
+        let fwd: Vec<u32> = nested_dissection(a.row_ptr(), a.col_idx()).into_iter().map(|v| v as u32).collect();
+        let mut inv = vec![0u32; n];
+        for (k, &r) in fwd.iter().enumerate() {
+            inv[r as usize] = k as u32;
+        }
+        let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
+        let nested = analyse(&amd.col_ptr, a, SymmetricOrdering::Custom(perm), SupernodalThreshold::FORCE_SIMPLICIAL)?;
+        if nested.len_val() < amd.symbolic.len_val() {
+            return Ok(Self { symbolic: Arc::new(nested), ..amd });
+        }
+        Ok(amd)
+    }
+
+    /// Like [`Pattern::nested_or_amd`], with its ordering rearranged (a
     /// topological reordering of its elimination tree: the same fill) so
     /// that two halves of the tree are contiguous (see [`TwoWay`]). Falls
     /// back to the plain ordering when the tree has no useful split.
     pub(crate) fn new_two_way(a: &CsrMatrix) -> Result<Self, SpectralError> {
-        let amd = Self::new(a)?;
-        let SymbolicCholeskyRaw::Simplicial(sym) = amd.symbolic.raw() else {
-            return Ok(amd);
+        let base = Self::nested_or_amd(a)?;
+        let SymbolicCholeskyRaw::Simplicial(sym) = base.symbolic.raw() else {
+            return Ok(base);
         };
-        let Some(fwd) = amd.symbolic.perm().map(|p| p.arrays().0.to_vec()) else {
-            return Ok(amd);
+        let Some(fwd) = base.symbolic.perm().map(|p| p.arrays().0.to_vec()) else {
+            return Ok(base);
         };
         let Some((order, split)) = two_way_order(sym.col_ptr(), sym.row_idx()) else {
-            return Ok(amd);
+            return Ok(base);
         };
-        let n = amd.n;
+        let n = base.n;
         let new_fwd: Vec<u32> = order.iter().map(|&k| fwd[k]).collect();
         let mut new_inv = vec![0u32; n];
         for (k, &r) in new_fwd.iter().enumerate() {
@@ -174,11 +197,11 @@ impl Pattern {
         }
         let perm = faer::perm::PermRef::new_checked(&new_fwd, &new_inv, n);
         let symbolic =
-            analyse(&amd.col_ptr, a, SymmetricOrdering::Custom(perm), SupernodalThreshold::FORCE_SIMPLICIAL)?;
+            analyse(&base.col_ptr, a, SymmetricOrdering::Custom(perm), SupernodalThreshold::FORCE_SIMPLICIAL)?;
         // Keep the split only when the factor has the block structure (and
-        // the fill of the AMD ordering).
+        // the fill of the base ordering).
         let SymbolicCholeskyRaw::Simplicial(s2) = symbolic.raw() else {
-            return Ok(amd);
+            return Ok(base);
         };
         let (cp, ri) = (s2.col_ptr(), s2.row_idx());
         let (ea, eb) = (split.a, split.a + split.b);
@@ -187,10 +210,10 @@ impl Pattern {
         let blocked = (0..ea).all(|j| {
             ri[cp[j] as usize + 1..cp[j + 1] as usize].iter().all(|&r| (r as usize) < ea || (r as usize) >= eb)
         });
-        if !blocked || symbolic.len_val() != amd.symbolic.len_val() {
-            return Ok(amd);
+        if !blocked || symbolic.len_val() != base.symbolic.len_val() {
+            return Ok(base);
         }
-        let mut pattern = Self { symbolic: Arc::new(symbolic), ..amd };
+        let mut pattern = Self { symbolic: Arc::new(symbolic), ..base };
         // The split's solves are supernodal only: without a supernodal
         // analysis the reordered pattern solves on one thread.
         pattern.supernodal = pattern.supernodal_for(a, perm, split)?;
@@ -529,8 +552,9 @@ impl Cholesky {
         Ok(Cholesky::new(pattern, values))
     }
 
-    /// Factors `a` like [`Cholesky::factor`], with the fill-reducing
-    /// ordering rearranged (same fill) so that [`Cholesky::solve_lanes`]
+    /// Factors `a` like [`Cholesky::factor`], in a nested-dissection
+    /// ordering when that fills less than the approximate minimum degree
+    /// (on mesh matrices it does), rearranged (same fill) so that [`Cholesky::solve_lanes`]
     /// runs the two halves of the elimination tree on two threads (rayon's
     /// pool) when the factor is large enough; the result does not depend on
     /// the number of threads. Such factors (and their refactorisations) are
@@ -1267,7 +1291,11 @@ mod tests {
         assert!(split.is_two_way() && !plain.is_two_way());
         let sup = split.pattern.supernodal.as_ref().expect("factored supernodally");
         assert!(sup.ends[0] > 0 && sup.ends[1] > sup.ends[0] && sup.pieces.len() > sup.ends[1], "three non-empty groups");
-        assert_eq!(split.factor_nnz(), plain.factor_nnz(), "a topological reordering keeps the fill");
+        // The split is a topological reordering of the nested-dissection
+        // order: the same fill, below the approximate minimum degree's.
+        let nested = Pattern::nested_or_amd(&a).unwrap();
+        assert_eq!(split.factor_nnz(), nested.symbolic.len_val(), "a topological reordering keeps the fill");
+        assert!(split.factor_nnz() < plain.factor_nnz(), "{} vs AMD {}", split.factor_nnz(), plain.factor_nnz());
         // The supernodal solves are the simplicial factor's of the same
         // ordering (and faer's own supernodal solve agrees).
         let mut pattern = split.pattern.clone();

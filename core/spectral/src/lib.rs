@@ -25,6 +25,7 @@
 //! The library never prints; every failure is a [`SpectralError`].
 
 mod cholesky;
+mod dissection;
 mod eigen;
 
 pub use cholesky::{Cholesky, mass_plus_stiffness};
