@@ -11,7 +11,7 @@
 //!
 //! Conventions: faces counter-clockwise seen from outside, normals outward,
 //! `H = −(M⁻¹WX)·n/2` (`+1/R` on a sphere), `K_i` = angle defect / `A_i`
-//! (so `Σ K_i A_i = 2πχ` exactly), quality `q_f = 4√3 A_f / Σ|e|²`.
+//! (so `Σ K_i A_i = 2πχ` to rounding), quality `q_f = 4√3 A_f / Σ|e|²`.
 
 use std::f64::consts::PI;
 
@@ -250,6 +250,49 @@ struct FacePass {
     volume: f64,
 }
 
+/// A sum of angles in `[0, π]` kept as a complex product and a count of
+/// turns: `Σθ = arg(re + i·im) + 2π·turns`.
+#[derive(Debug, Clone, Copy)]
+struct Turn {
+    re: f64,
+    im: f64,
+    turns: u32,
+}
+
+impl Default for Turn {
+    fn default() -> Self {
+        Self { re: 1.0, im: 0.0, turns: 0 }
+    }
+}
+
+impl Turn {
+    /// Adds the angle `θ = atan2(sin, cos)` of `(cos, sin)` (`sin ≥ 0`, any
+    /// length; a zero vector adds 0), scaled to a length in `[1/√2, 1]`.
+    #[inline(always)]
+    fn add(&mut self, cos: f64, sin: f64) {
+        let l = cos.abs() + sin;
+        if !(l > 0.0) {
+            return;
+        }
+        let inv = 1.0 / l;
+        let (c, s) = (cos * inv, sin * inv);
+        let (re, im) = (self.re * c - self.im * s, self.re * s + self.im * c);
+        // From the upper half-plane (argument in [0, π]) an angle of at
+        // most π reaches the lower one, or 2π itself, only by passing π.
+        if self.im >= 0.0 && (im < 0.0 || (im == 0.0 && self.re < 0.0 && re > 0.0)) {
+            self.turns += 1;
+        }
+        self.re = re;
+        self.im = im;
+    }
+
+    fn angle(&self) -> f64 {
+        let a = self.im.atan2(self.re);
+        // After a turn the argument is in (−π, 0); without one it is in [0, π].
+        a + 2.0 * PI * self.turns as f64
+    }
+}
+
 /// Without `angles`: no quality, angle sums or volume (empty, NaN).
 fn face_pass(conn: &Connectivity, x: &[[f64; 3]], angles: bool) -> FacePass {
     let n = conn.n_vertices;
@@ -260,7 +303,10 @@ fn face_pass(conn: &Connectivity, x: &[[f64; 3]], angles: bool) -> FacePass {
     let mut quality = Vec::with_capacity(if angles { nf } else { 0 });
     let mut vertex_area = vec![0.0; n];
     let mut nacc = vec![[0.0; 3]; n];
-    let mut angle_sum = vec![0.0; if angles { n } else { 0 }];
+    // The corner angles at a vertex, summed as the argument of the product
+    // of `(cos θ + i sin θ)·r` (`r > 0`), with the turns past π counted:
+    // one `atan2` per vertex instead of one per corner.
+    let mut turn = vec![Turn::default(); if angles { n } else { 0 }];
     let mut volume = 0.0;
     let o = x.first().copied().unwrap_or([0.0; 3]);
     for f in &conn.faces {
@@ -284,14 +330,9 @@ fn face_pass(conn: &Connectivity, x: &[[f64; 3]], angles: bool) -> FacePass {
             let l2: f64 = e.iter().map(|v| dot(*v, *v)).sum();
             quality.push(if l2 > 0.0 { (4.0 * 3f64.sqrt() * a / l2).clamp(0.0, 1.0) } else { 0.0 });
             // Interior angles: at corner k between the sides to k+1 and k+2,
-            // `atan2(|u × v|, u·v)` with `|u × v| = 2A` at every corner; the
-            // third is the rest of π (a planar triangle), so that the angle
-            // sums, and Gauss–Bonnet, are exact.
-            let angle = |k: usize| -> f64 { dbl.atan2(-dot(e[(k + 1) % 3], e[(k + 2) % 3])) };
-            let (a0, a1) = (angle(0), angle(1));
-            let corner = [a0, a1, (PI - a0 - a1).max(0.0)];
+            // `θ = arg(u·v + i|u × v|)` with `|u × v| = 2A` at every corner.
             for k in 0..3 {
-                angle_sum[f[k] as usize] += corner[k];
+                turn[f[k] as usize].add(-dot(e[(k + 1) % 3], e[(k + 2) % 3]), dbl);
             }
             volume += dot(sub(p[0], o), cross(sub(p[1], o), sub(p[2], o)));
         }
@@ -300,6 +341,7 @@ fn face_pass(conn: &Connectivity, x: &[[f64; 3]], angles: bool) -> FacePass {
         face_grad.push(g);
     }
     let volume = if angles { volume / 6.0 } else { f64::NAN };
+    let angle_sum = turn.iter().map(Turn::angle).collect();
     FacePass { face_area, face_normal, face_grad, quality, vertex_area, nacc, angle_sum, volume }
 }
 
@@ -313,15 +355,27 @@ struct EdgePass {
 }
 
 /// Without `statistics`: `short_edge` is NaN.
+/// The stiffness and `W x`, and the edge lengths, side by side.
 fn edge_pass(conn: &Connectivity, x: &[[f64; 3]], statistics: bool) -> Result<EdgePass, LabError> {
-    let w = conn
-        .assembly
-        .stiffness(x)
-        .ok_or_else(|| LabError::Internal("stiffness assembly size mismatch".into()))?;
-    let wx = w.mul_vec3(x);
-    let edge_length: Vec<f64> = conn.edges.iter().map(|&[a, b]| norm(sub(x[a as usize], x[b as usize]))).collect();
-    let mean_edge = edge_length.iter().sum::<f64>() / edge_length.len().max(1) as f64;
-    let short_edge = if statistics { percentile(&edge_length, 0.05) } else { f64::NAN };
+    let (w, (edge_length, mean_edge, short_edge)) = rayon::join(
+        || {
+            conn.assembly
+                .stiffness(x)
+                .map(|w| {
+                    let wx = w.mul_vec3(x);
+                    (w, wx)
+                })
+                .ok_or_else(|| LabError::Internal("stiffness assembly size mismatch".into()))
+        },
+        || {
+            let edge_length: Vec<f64> =
+                conn.edges.iter().map(|&[a, b]| norm(sub(x[a as usize], x[b as usize]))).collect();
+            let mean_edge = edge_length.iter().sum::<f64>() / edge_length.len().max(1) as f64;
+            let short_edge = if statistics { percentile(&edge_length, 0.05) } else { f64::NAN };
+            (edge_length, mean_edge, short_edge)
+        },
+    );
+    let (w, wx) = w?;
     Ok(EdgePass { w, wx, edge_length, mean_edge, short_edge })
 }
 
@@ -361,6 +415,36 @@ mod tests {
         assert!((g.volume - operators::signed_volume(&m)).abs() < 1e-12);
         let (hm, _) = g.weighted_mean_std(&g.mean_curvature);
         assert!((hm - 1.0 / 1.7).abs() < 0.01, "{hm}");
+    }
+
+    #[test]
+    fn angle_sums_by_complex_products_match_the_direct_sums_past_every_turn() {
+        // Pseudo-random corners in [0, π], sums from 0 to beyond 4π, with
+        // arbitrary lengths, a zero vector (adds 0) and exact 0 and π.
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for count in [1usize, 2, 5, 6, 7, 9, 14] {
+            for _ in 0..200 {
+                let mut t = Turn::default();
+                let mut direct = 0.0;
+                for _ in 0..count {
+                    let theta = PI * next();
+                    let r = 1e-3 + 10.0 * next();
+                    t.add(r * theta.cos(), r * theta.sin());
+                    direct += theta;
+                }
+                assert!((t.angle() - direct).abs() < 1e-13, "{count} corners: {} vs {direct}", t.angle());
+            }
+        }
+        let mut t = Turn::default();
+        t.add(0.0, 0.0);
+        t.add(-2.0, 0.0);
+        t.add(3.0, 0.0);
+        t.add(-1.0, 0.0);
+        assert!((t.angle() - 2.0 * PI).abs() < 1e-15, "{}", t.angle());
     }
 
     #[test]
