@@ -18,7 +18,7 @@
 //! springs `E_shear (ℓ − ℓ0) d̂` and triangle area springs
 //! `−E_area (A_f − A0_f)/A0_f ∇A_f`, as vertex forces divided by `A_i`.
 
-use dynmesh_mesh::vec3::{add, dot, norm, scale, sub};
+use dynmesh_mesh::vec3::{add, dot, scale, sub};
 
 use crate::geometry::{Connectivity, Geometry};
 use crate::params::ConstitutiveParams;
@@ -86,8 +86,8 @@ pub fn forces(p: &ConstitutiveParams, conn: &Connectivity, g: &Geometry, m: &Mat
         bend_arg[i] = 2.0 * ke[i] * h - b[i];
         zp_arg[i] = 2.0 * p.zeta_prime * ph * h;
     }
-    // The normal part with the elastic shell, and the tangential part, are
-    // independent: side by side.
+    // The normal part, the two elastic shell parts and the tangential part
+    // are independent: side by side.
     let normal_part = || {
         let lap = g.laplacian(&bend_arg);
         let mut normal = vec![0.0; n];
@@ -99,12 +99,15 @@ pub fn forces(p: &ConstitutiveParams, conn: &Connectivity, g: &Geometry, m: &Mat
                 - 4.0 * p.zeta_prime * phi[i] * h * h
                 - 4.0 * p.zeta_tilde * phi[i] * dev;
         }
-        // Elastic shell (vertex forces).
-        let shear = (p.e_shear > 0.0 && m.rest_length.len() == conn.edges.len()).then(|| {
+        normal
+    };
+    // Elastic shell (vertex forces).
+    let shear_part = || {
+        (p.e_shear > 0.0 && m.rest_length.len() == conn.edges.len()).then(|| {
             let mut fv = vec![[0.0; 3]; n];
             for (e, &[a, bb]) in conn.edges.iter().enumerate() {
                 let d = sub(x[bb as usize], x[a as usize]);
-                let l = norm(d);
+                let l = g.edge_length[e];
                 if l <= 0.0 {
                     continue;
                 }
@@ -113,8 +116,10 @@ pub fn forces(p: &ConstitutiveParams, conn: &Connectivity, g: &Geometry, m: &Mat
                 fv[bb as usize] = sub(fv[bb as usize], f);
             }
             fv
-        });
-        let areal = (p.e_area > 0.0 && m.rest_area.len() == conn.n_faces()).then(|| {
+        })
+    };
+    let areal_part = || {
+        (p.e_area > 0.0 && m.rest_area.len() == conn.n_faces()).then(|| {
             let mut fv = vec![[0.0; 3]; n];
             for (fi, f) in conn.faces.iter().enumerate() {
                 let a0 = m.rest_area[fi];
@@ -128,8 +133,7 @@ pub fn forces(p: &ConstitutiveParams, conn: &Connectivity, g: &Geometry, m: &Mat
                 }
             }
             fv
-        });
-        (normal, shear, areal)
+        })
     };
     let tangential_part = || {
         // Tangential part: only the gradients that are not identically zero.
@@ -162,7 +166,8 @@ pub fn forces(p: &ConstitutiveParams, conn: &Connectivity, g: &Geometry, m: &Mat
         }
         tangential
     };
-    let ((normal, shear, areal), tangential) = rayon::join(normal_part, tangential_part);
+    let ((normal, (shear, areal)), tangential) =
+        rayon::join(|| rayon::join(normal_part, || rayon::join(shear_part, areal_part)), tangential_part);
     let mut total: Vec<[f64; 3]> =
         (0..n).map(|i| add(scale(g.vertex_normal[i], normal[i]), tangential[i])).collect();
     // Elastic vertex forces → densities.
