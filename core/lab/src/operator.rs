@@ -236,16 +236,11 @@ impl Preconditioner {
 
     /// `z ← P⁻¹ z` on interleaved columns.
     fn apply<const W: usize>(&self, z: &mut [Lanes<W>], scratch: &mut Vec<Lanes<W>>) {
-        self.sa.solve_lanes(z, scratch);
         if self.mass.is_empty() {
-            return;
+            self.sa.solve_lanes(z, scratch);
+        } else {
+            self.sa.solve_lanes_then(self.sb.as_ref().unwrap_or(&self.sa), &self.mass, z, scratch);
         }
-        for (v, m) in z.iter_mut().zip(&self.mass) {
-            for x in v.iter_mut() {
-                *x *= m;
-            }
-        }
-        self.sb.as_ref().unwrap_or(&self.sa).solve_lanes(z, scratch);
     }
 }
 

@@ -723,51 +723,123 @@ impl Cholesky {
     pub fn solve_lanes<const W: usize>(&self, x: &mut [[f64; W]], scratch: &mut Vec<[f64; W]>) {
         let n = self.pattern.n;
         assert_eq!(x.len(), n, "solve_lanes: x must hold n rows");
-        enum Substitution<'a> {
-            Supernodal(&'a Supernodal),
-            Simplicial(&'a [u32], &'a [u32]),
-        }
-        let how = match (&self.pattern.supernodal, self.pattern.symbolic.raw()) {
-            (Some(sup), _) => Substitution::Supernodal(sup),
-            (None, SymbolicCholeskyRaw::Simplicial(sym)) => Substitution::Simplicial(sym.col_ptr(), sym.row_idx()),
-            (None, SymbolicCholeskyRaw::Supernodal(_)) => {
-                // Not reached (the analysis forces simplicial): the generic path.
-                let mut b = vec![0.0; n * W];
-                for (i, xi) in x.iter().enumerate() {
-                    for c in 0..W {
-                        b[i + c * n] = xi[c];
-                    }
+        if !self.substitutes_in_place() {
+            // Not reached (the analysis forces simplicial): the generic path.
+            let mut b = vec![0.0; n * W];
+            for (i, xi) in x.iter().enumerate() {
+                for c in 0..W {
+                    b[i + c * n] = xi[c];
                 }
-                self.solve_many(&mut b, W);
-                for (i, xi) in x.iter_mut().enumerate() {
-                    for c in 0..W {
-                        xi[c] = b[i + c * n];
-                    }
-                }
-                return;
             }
-        };
-        let lv = &self.values;
+            self.solve_many(&mut b, W);
+            for (i, xi) in x.iter_mut().enumerate() {
+                for c in 0..W {
+                    xi[c] = b[i + c * n];
+                }
+            }
+            return;
+        }
         let fwd = self.pattern.symbolic.perm().map(|p| p.arrays().0);
-        scratch.clear();
-        match fwd {
-            Some(f) => scratch.extend(f.iter().map(|&r| x[r as usize])),
-            None => scratch.extend_from_slice(x),
-        }
-        match how {
-            Substitution::Supernodal(sup) => substitute_supernodal(sup, lv, &self.inv_diag, &mut scratch[..]),
-            Substitution::Simplicial(cp, ri) => {
-                faer::traits::pulp::Arch::new().dispatch(LanesSolve { cp, ri, lv, y: &mut scratch[..] })
+        gather(fwd, x, scratch);
+        self.substitute(&mut scratch[..]);
+        scatter(fwd, scratch, x);
+    }
+
+    /// `x ← B⁻¹ D A⁻¹ x` on interleaved columns, with `A` this factor, `B`
+    /// = `then` and `D = diag(scale)`: [`Cholesky::solve_lanes`] by `A`,
+    /// the scaling and `solve_lanes` by `B`, with the two substitutions in
+    /// the factors' own ordering when they share it (a refactorisation of
+    /// the same analysis), which saves putting `x` back in between.
+    ///
+    /// # Panics
+    /// If `x.len()`, `scale.len()` or `then.n()` is not `n`.
+    pub fn solve_lanes_then<const W: usize>(
+        &self,
+        then: &Cholesky,
+        scale: &[f64],
+        x: &mut [[f64; W]],
+        scratch: &mut Vec<[f64; W]>,
+    ) {
+        let n = self.pattern.n;
+        assert!(x.len() == n && scale.len() == n && then.n() == n, "solve_lanes_then: sizes differ from n");
+        let shared = Arc::ptr_eq(&self.pattern.symbolic, &then.pattern.symbolic)
+            && self.substitutes_in_place()
+            && then.substitutes_in_place();
+        if !shared {
+            self.solve_lanes(x, scratch);
+            for (v, m) in x.iter_mut().zip(scale) {
+                for c in v.iter_mut() {
+                    *c *= m;
+                }
             }
+            then.solve_lanes(x, scratch);
+            return;
         }
+        let fwd = self.pattern.symbolic.perm().map(|p| p.arrays().0);
+        gather(fwd, x, scratch);
+        self.substitute(&mut scratch[..]);
         match fwd {
             Some(f) => {
-                for (k, &r) in f.iter().enumerate() {
-                    x[r as usize] = scratch[k];
+                for (v, &r) in scratch.iter_mut().zip(f) {
+                    let m = scale[r as usize];
+                    for c in v.iter_mut() {
+                        *c *= m;
+                    }
                 }
             }
-            None => x.copy_from_slice(scratch),
+            None => {
+                for (v, m) in scratch.iter_mut().zip(scale) {
+                    for c in v.iter_mut() {
+                        *c *= m;
+                    }
+                }
+            }
         }
+        then.substitute(&mut scratch[..]);
+        scatter(fwd, scratch, x);
+    }
+
+    /// Whether [`Cholesky::substitute`] applies (every factor but an
+    /// unforced supernodal analysis, which is never built).
+    fn substitutes_in_place(&self) -> bool {
+        self.pattern.supernodal.is_some() || matches!(self.pattern.symbolic.raw(), SymbolicCholeskyRaw::Simplicial(_))
+    }
+
+    /// Forward and backward substitution of `y`, given in the factor's
+    /// ordering (see [`Cholesky::substitutes_in_place`]).
+    fn substitute<const W: usize>(&self, y: &mut [[f64; W]]) {
+        let lv = &self.values;
+        match (&self.pattern.supernodal, self.pattern.symbolic.raw()) {
+            (Some(sup), _) => substitute_supernodal(sup, lv, &self.inv_diag, y),
+            (None, SymbolicCholeskyRaw::Simplicial(sym)) => faer::traits::pulp::Arch::new().dispatch(LanesSolve {
+                cp: sym.col_ptr(),
+                ri: sym.row_idx(),
+                lv,
+                y,
+            }),
+            (None, SymbolicCholeskyRaw::Supernodal(_)) => {}
+        }
+    }
+}
+
+/// `scratch = P x` for the forward permutation `fwd` (`scratch[k] = x[fwd[k]]`).
+fn gather<const W: usize>(fwd: Option<&[u32]>, x: &[[f64; W]], scratch: &mut Vec<[f64; W]>) {
+    scratch.clear();
+    match fwd {
+        Some(f) => scratch.extend(f.iter().map(|&r| x[r as usize])),
+        None => scratch.extend_from_slice(x),
+    }
+}
+
+/// `x = Pᵀ scratch`, the inverse of [`gather`].
+fn scatter<const W: usize>(fwd: Option<&[u32]>, scratch: &[[f64; W]], x: &mut [[f64; W]]) {
+    match fwd {
+        Some(f) => {
+            for (k, &r) in f.iter().enumerate() {
+                x[r as usize] = scratch[k];
+            }
+        }
+        None => x.copy_from_slice(scratch),
     }
 }
 
@@ -1279,6 +1351,31 @@ mod tests {
             }
         }
         assert!(lanes.iter().all(|l| l[3] == 0.0));
+    }
+
+    #[test]
+    fn a_pair_of_solves_in_the_shared_ordering_is_the_two_solves() {
+        let mesh = icosphere(4, 1.0);
+        let (w, mass) = (cotan_laplacian(&mesh), vertex_areas(&mesh));
+        let a = Cholesky::factor_two_way(&mass_plus_stiffness(&w, &mass, 1.0, -0.01)).unwrap();
+        let b = a.refactor(&mass_plus_stiffness(&w, &mass, 1.0, -0.03)).unwrap();
+        let other = Cholesky::factor(&mass_plus_stiffness(&w, &mass, 1.0, -0.03)).unwrap();
+        let n = mass.len();
+        let x0: Vec<[f64; 4]> = (0..n).map(|i| std::array::from_fn(|c| ((i * (c + 2)) as f64 * 0.13).cos())).collect();
+        for then in [&b, &a, &other] {
+            let mut expected = x0.clone();
+            let mut scratch = Vec::new();
+            a.solve_lanes(&mut expected, &mut scratch);
+            for (v, m) in expected.iter_mut().zip(&mass) {
+                for c in v.iter_mut() {
+                    *c *= m;
+                }
+            }
+            then.solve_lanes(&mut expected, &mut scratch);
+            let mut x = x0.clone();
+            a.solve_lanes_then(then, &mass, &mut x, &mut scratch);
+            assert_eq!(x, expected, "the same bits");
+        }
     }
 
     #[test]
