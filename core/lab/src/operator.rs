@@ -424,39 +424,83 @@ fn pcg_lanes<const W: usize>(
     let mut z = r.clone();
     pre.apply(&mut z, scratch);
     let mut p = z.clone();
-    let mut rz = dots(&r, &z);
+    let mut rz = block_dots(&r, &z);
     let mut ap = vec![[0.0; W]; n];
     let mut t = vec![[0.0; W]; n];
     for it in 1..=MAX_CG_ITERATIONS {
         op.apply_lanes_par(&p, &mut ap, &mut t);
-        let pap = dots(&p, &ap);
+        let pap = block_dots(&p, &ap);
         let alpha: Lanes<W> = std::array::from_fn(|c| if pap[c] > 0.0 { rz[c] / pap[c] } else { 0.0 });
         if (0..W).any(|c| pap[c] < 0.0 || pap[c].is_nan()) {
             return Err(LabError::Solver(format!("the velocity operator is not positive definite (pᵀ𝒜p = {pap:?})")));
         }
-        for i in 0..n {
-            for c in 0..W {
-                x[i][c] += alpha[c] * p[i][c];
-                r[i][c] -= alpha[c] * ap[i][c];
-            }
-        }
-        if done(&r) {
+        // x += αp, r −= α𝒜p, z = r and ‖r‖² in one pass, by blocks.
+        let rn = sum_blocks(
+            x.par_chunks_mut(APPLY_BLOCK)
+                .zip(r.par_chunks_mut(APPLY_BLOCK))
+                .zip(z.par_chunks_mut(APPLY_BLOCK))
+                .zip(p.par_chunks(APPLY_BLOCK).zip(ap.par_chunks(APPLY_BLOCK)))
+                .map(|(((xs, rs), zs), (ps, aps))| {
+                    let mut acc = [0.0; W];
+                    for ((((xi, ri), zi), pi), api) in xs.iter_mut().zip(rs.iter_mut()).zip(zs.iter_mut()).zip(ps).zip(aps) {
+                        for c in 0..W {
+                            xi[c] += alpha[c] * pi[c];
+                            ri[c] -= alpha[c] * api[c];
+                            acc[c] += ri[c] * ri[c];
+                        }
+                        *zi = *ri;
+                    }
+                    acc
+                })
+                .collect(),
+        );
+        if (0..W).all(|c| rn[c].sqrt() <= CG_TOLERANCE * bn[c]) {
             return Ok((x, it));
         }
-        z.copy_from_slice(&r);
         pre.apply(&mut z, scratch);
-        let rz_new = dots(&r, &z);
+        let rz_new = block_dots(&r, &z);
         let beta: Lanes<W> = std::array::from_fn(|c| if rz[c] > 0.0 { rz_new[c] / rz[c] } else { 0.0 });
         rz = rz_new;
-        for i in 0..n {
-            for c in 0..W {
-                p[i][c] = z[i][c] + beta[c] * p[i][c];
+        p.par_chunks_mut(APPLY_BLOCK).zip(z.par_chunks(APPLY_BLOCK)).for_each(|(ps, zs)| {
+            for (pi, zi) in ps.iter_mut().zip(zs) {
+                for c in 0..W {
+                    pi[c] = zi[c] + beta[c] * pi[c];
+                }
             }
-        }
+        });
     }
     Err(LabError::Solver(format!(
         "conjugate gradients did not reach a relative residual of {CG_TOLERANCE:e} in {MAX_CG_ITERATIONS} iterations"
     )))
+}
+
+/// `Σ_i x_i y_i` per lane, by blocks of [`APPLY_BLOCK`] rows side by side,
+/// summed in block order (the same bits on any thread count).
+fn block_dots<const W: usize>(x: &[Lanes<W>], y: &[Lanes<W>]) -> Lanes<W> {
+    sum_blocks(
+        x.par_chunks(APPLY_BLOCK)
+            .zip(y.par_chunks(APPLY_BLOCK))
+            .map(|(xs, ys)| {
+                let mut acc = [0.0; W];
+                for (a, b) in xs.iter().zip(ys) {
+                    for c in 0..W {
+                        acc[c] += a[c] * b[c];
+                    }
+                }
+                acc
+            })
+            .collect(),
+    )
+}
+
+/// The sum, in order, of per-block partial sums.
+fn sum_blocks<const W: usize>(blocks: Vec<Lanes<W>>) -> Lanes<W> {
+    blocks.iter().fold([0.0; W], |mut s, b| {
+        for c in 0..W {
+            s[c] += b[c];
+        }
+        s
+    })
 }
 
 /// The Galerkin solution `x = U y` of `𝒜x = b` in the span of the basis

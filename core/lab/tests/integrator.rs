@@ -113,3 +113,25 @@ fn bad_initial_fields_are_refused() {
     let e = Simulator::new(&m, contraction(), SimulationConfig::default(), None, None, Some(0.01)).expect_err("inverted");
     assert!(e.to_string().contains("counter-clockwise"), "{e}");
 }
+
+#[test]
+fn a_run_gives_the_same_bits_on_one_and_two_threads() {
+    // Large enough for the two-way factors and several row blocks.
+    let mesh = dynmesh_mesh::shapes::icosphere(4, 1.0);
+    let (params, _) = ConstitutiveParams::from_preset(Some("cell_contraction"), &Default::default()).expect("preset");
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+        pool.install(|| {
+            let mut sim =
+                Simulator::new(&mesh, params.clone(), SimulationConfig::default(), Some(cap(&mesh)), None, Some(0.01))
+                    .expect("sim");
+            for _ in 0..12 {
+                sim.step().expect("step");
+            }
+            (sim.state().positions.clone(), sim.state().c.clone(), sim.solver_stats())
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    assert!(one.2.0 > 2 && one.2.2 > 0, "refactorisations and iterations ran: {:?}", one.2);
+    assert_eq!(one, two);
+}
