@@ -393,16 +393,8 @@ fn pcg_lanes<const W: usize>(
     let mut scratch = Vec::new();
     let scratch = &mut scratch;
     let n = b.len();
-    let dots = |x: &[Lanes<W>], y: &[Lanes<W>]| -> Lanes<W> {
-        let mut d = [0.0; W];
-        for (a, b) in x.iter().zip(y) {
-            for c in 0..W {
-                d[c] += a[c] * b[c];
-            }
-        }
-        d
-    };
-    let bn = dots(b, b).map(f64::sqrt);
+    let bn = block_dots(b, b).map(f64::sqrt);
+    let converged = |rn: Lanes<W>| (0..W).all(|c| rn[c].sqrt() <= CG_TOLERANCE * bn[c]);
     // The start: the Galerkin solution in the span of the basis (see
     // `galerkin_start`).
     let mut basis: Vec<&[Lanes<W>]> = basis.iter().copied().filter(|v| v.len() == n).collect();
@@ -414,11 +406,7 @@ fn pcg_lanes<const W: usize>(
     basis.extend(preconditioned.as_deref());
     let products = op.products(&basis);
     let (mut x, mut r) = galerkin_start(&basis, &products, b);
-    let done = |r: &[Lanes<W>]| -> bool {
-        let rn = dots(r, r);
-        (0..W).all(|c| rn[c].sqrt() <= CG_TOLERANCE * bn[c])
-    };
-    if done(&r) {
+    if converged(block_dots(&r, &r)) {
         return Ok((x, 0));
     }
     let mut z = r.clone();
@@ -454,7 +442,7 @@ fn pcg_lanes<const W: usize>(
                 })
                 .collect(),
         );
-        if (0..W).all(|c| rn[c].sqrt() <= CG_TOLERANCE * bn[c]) {
+        if converged(rn) {
             return Ok((x, it));
         }
         pre.apply(&mut z, scratch);
