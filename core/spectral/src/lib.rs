@@ -6,6 +6,9 @@
 //! Laplace–Beltrami operator ([`eigenpairs`], [`eigenpairs_of`]) by a
 //! shift-invert block Lanczos of our own, with a Sylvester-inertia count
 //! ([`count_below`]) so that no eigenvalue of a cluster is silently missed.
+//! [`Cholesky::factor_two_way`] (the virtual lab's preconditioners) orders
+//! by nested dissection of the matrix graph (`dissection`) and solves the
+//! two halves of its elimination tree on two threads.
 //!
 //! What it is for: the spectral embeddings, heat kernels and functional maps
 //! of the other crates, on meshes of up to some 10⁵ vertices, one frame at a
