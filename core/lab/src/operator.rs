@@ -95,28 +95,20 @@ impl StiffOperator<'_> {
             .par_iter()
             .map(|u| {
                 let (mut au, mut t) = (vec![[0.0; W]; u.len()], vec![[0.0; W]; u.len()]);
-                self.apply_lanes(u, &mut au, &mut t);
+                self.apply_lanes(u, &mut au, &mut t, false);
                 au
             })
             .collect()
     }
 
-    /// `y = 𝒜 x` on interleaved columns (`t` is scratch).
-    fn apply_lanes<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>], t: &mut [Lanes<W>]) {
-        self.apply_rows(x, y, t, false);
-    }
-
-    /// [`StiffOperator::apply_lanes`] with blocks of rows side by side
-    /// (rayon): the products of the conjugate-gradient iterations, which
-    /// nothing else runs beside. Every row is computed as on one thread.
-    fn apply_lanes_par<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>], t: &mut [Lanes<W>]) {
-        self.apply_rows(x, y, t, true);
-    }
-
-    /// Two row passes, each a product by `W` and a row-wise update of the
-    /// same block: `t = M⁻¹ W x`, then `y = ξ M x + c₁ M t + c₂ W t`
-    /// (`W x = M t`); with `c₂ = 0`, `y = ξ M x + c₁ W x` in one.
-    fn apply_rows<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>], t: &mut [Lanes<W>], par: bool) {
+    /// `y = 𝒜 x` on interleaved columns (`t` is scratch), in two row
+    /// passes, each a product by `W` and a row-wise update of the same
+    /// block: `t = M⁻¹ W x`, then `y = ξ M x + c₁ M t + c₂ W t`
+    /// (`W x = M t`); with `c₂ = 0`, `y = ξ M x + c₁ W x` in one. With
+    /// `par`, blocks of rows side by side (rayon; the products of the
+    /// conjugate-gradient iterations, which nothing else runs beside), every
+    /// row computed as on one thread.
+    fn apply_lanes<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>], t: &mut [Lanes<W>], par: bool) {
         let (xi, c1, c2, mass) = (self.xi, self.c1, self.c2, self.mass);
         if c2 != 0.0 {
             for_blocks(t, par, |i0, tb| {
@@ -416,7 +408,7 @@ fn pcg_lanes<const W: usize>(
     let mut ap = vec![[0.0; W]; n];
     let mut t = vec![[0.0; W]; n];
     for it in 1..=MAX_CG_ITERATIONS {
-        op.apply_lanes_par(&p, &mut ap, &mut t);
+        op.apply_lanes(&p, &mut ap, &mut t, true);
         let pap = block_dots(&p, &ap);
         let alpha: Lanes<W> = std::array::from_fn(|c| if pap[c] > 0.0 { rz[c] / pap[c] } else { 0.0 });
         if (0..W).any(|c| pap[c] < 0.0 || pap[c].is_nan()) {
@@ -462,23 +454,31 @@ fn pcg_lanes<const W: usize>(
     )))
 }
 
-/// `Σ_i x_i y_i` per lane, by blocks of [`APPLY_BLOCK`] rows side by side,
-/// summed in block order (the same bits on any thread count).
+/// `Σ_i x_i y_i` per lane, with four accumulators (independent chains of
+/// additions).
+fn dot_lanes<const W: usize>(x: &[Lanes<W>], y: &[Lanes<W>]) -> Lanes<W> {
+    let mut acc = [[0.0f64; W]; 4];
+    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
+    let (xr, yr) = (xc.remainder(), yc.remainder());
+    for (a4, b4) in xc.zip(yc) {
+        for j in 0..4 {
+            for l in 0..W {
+                acc[j][l] += a4[j][l] * b4[j][l];
+            }
+        }
+    }
+    for (j, (a, b)) in xr.iter().zip(yr).enumerate() {
+        for l in 0..W {
+            acc[j][l] += a[l] * b[l];
+        }
+    }
+    std::array::from_fn(|l| (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]))
+}
+
+/// [`dot_lanes`] by blocks of [`APPLY_BLOCK`] rows side by side, summed in
+/// block order (the same bits on any thread count).
 fn block_dots<const W: usize>(x: &[Lanes<W>], y: &[Lanes<W>]) -> Lanes<W> {
-    sum_blocks(
-        x.par_chunks(APPLY_BLOCK)
-            .zip(y.par_chunks(APPLY_BLOCK))
-            .map(|(xs, ys)| {
-                let mut acc = [0.0; W];
-                for (a, b) in xs.iter().zip(ys) {
-                    for c in 0..W {
-                        acc[c] += a[c] * b[c];
-                    }
-                }
-                acc
-            })
-            .collect(),
-    )
+    sum_blocks(x.par_chunks(APPLY_BLOCK).zip(y.par_chunks(APPLY_BLOCK)).map(|(xs, ys)| dot_lanes(xs, ys)).collect())
 }
 
 /// The sum, in order, of per-block partial sums.
@@ -514,31 +514,12 @@ fn galerkin_start<const W: usize>(
     let partial = |rows: std::ops::Range<usize>| -> (Vec<Lanes<W>>, Vec<Lanes<W>>) {
         let mut g = vec![[0.0f64; W]; k * k];
         let mut c = vec![[0.0f64; W]; k];
-        // Four accumulators: independent chains of additions.
-        let dot = |x: &[Lanes<W>], y: &[Lanes<W>]| -> Lanes<W> {
-            let mut acc = [[0.0f64; W]; 4];
-            let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
-            let (xr, yr) = (xc.remainder(), yc.remainder());
-            for (a4, b4) in xc.zip(yc) {
-                for j in 0..4 {
-                    for l in 0..W {
-                        acc[j][l] += a4[j][l] * b4[j][l];
-                    }
-                }
-            }
-            for (j, (a, b)) in xr.iter().zip(yr).enumerate() {
-                for l in 0..W {
-                    acc[j][l] += a[l] * b[l];
-                }
-            }
-            std::array::from_fn(|l| (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]))
-        };
         for p in 0..k {
             let up = &basis[p][rows.clone()];
             for q in p..k {
-                g[p * k + q] = dot(up, &products[q][rows.clone()]);
+                g[p * k + q] = dot_lanes(up, &products[q][rows.clone()]);
             }
-            c[p] = dot(up, &b[rows.clone()]);
+            c[p] = dot_lanes(up, &b[rows.clone()]);
         }
         (g, c)
     };
@@ -773,7 +754,7 @@ mod tests {
         let b = field(0.71);
         let (x, r) = galerkin_start(&basis, &products, &b);
         let mut ax = vec![[0.0; 4]; n];
-        op.apply_lanes(&x, &mut ax, &mut vec![[0.0; 4]; n]);
+        op.apply_lanes(&x, &mut ax, &mut vec![[0.0; 4]; n], false);
         for c in 0..4 {
             let bn: f64 = b.iter().map(|v| v[c] * v[c]).sum::<f64>().sqrt();
             // r = b − 𝒜x, and the Galerkin condition Uᵀr = 0.

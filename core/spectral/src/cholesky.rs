@@ -162,10 +162,7 @@ impl Pattern {
         let amd = Self::new(a)?;
         let n = amd.n;
         let fwd: Vec<u32> = nested_dissection(a.row_ptr(), a.col_idx()).into_iter().map(|v| v as u32).collect();
-        let mut inv = vec![0u32; n];
-        for (k, &r) in fwd.iter().enumerate() {
-            inv[r as usize] = k as u32;
-        }
+        let inv = inverse(&fwd);
         let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
         let nested = analyse(&amd.col_ptr, a, SymmetricOrdering::Custom(perm), SupernodalThreshold::FORCE_SIMPLICIAL)?;
         if nested.len_val() < amd.symbolic.len_val() {
@@ -191,10 +188,7 @@ impl Pattern {
         };
         let n = base.n;
         let new_fwd: Vec<u32> = order.iter().map(|&k| fwd[k]).collect();
-        let mut new_inv = vec![0u32; n];
-        for (k, &r) in new_fwd.iter().enumerate() {
-            new_inv[r as usize] = k as u32;
-        }
+        let new_inv = inverse(&new_fwd);
         let perm = faer::perm::PermRef::new_checked(&new_fwd, &new_inv, n);
         let symbolic =
             analyse(&base.col_ptr, a, SymmetricOrdering::Custom(perm), SupernodalThreshold::FORCE_SIMPLICIAL)?;
@@ -363,6 +357,15 @@ impl Pattern {
         };
         col_ptr.windows(2).map(move |w| values[w[0] as usize])
     }
+}
+
+/// The inverse of the permutation `fwd` (`inv[fwd[k]] = k`).
+fn inverse(fwd: &[u32]) -> Vec<u32> {
+    let mut inv = vec![0u32; fwd.len()];
+    for (k, &r) in fwd.iter().enumerate() {
+        inv[r as usize] = k as u32;
+    }
+    inv
 }
 
 /// faer's symbolic Cholesky analysis of the pattern of `a` (column
@@ -723,7 +726,7 @@ impl Cholesky {
     pub fn solve_lanes<const W: usize>(&self, x: &mut [[f64; W]], scratch: &mut Vec<[f64; W]>) {
         let n = self.pattern.n;
         assert_eq!(x.len(), n, "solve_lanes: x must hold n rows");
-        if !self.substitutes_in_place() {
+        let Some(how) = self.substitution() else {
             // Not reached (the analysis forces simplicial): the generic path.
             let mut b = vec![0.0; n * W];
             for (i, xi) in x.iter().enumerate() {
@@ -738,10 +741,10 @@ impl Cholesky {
                 }
             }
             return;
-        }
+        };
         let fwd = self.pattern.symbolic.perm().map(|p| p.arrays().0);
         gather(fwd, x, scratch);
-        self.substitute(&mut scratch[..]);
+        self.substitute(how, &mut scratch[..]);
         scatter(fwd, scratch, x);
     }
 
@@ -762,10 +765,13 @@ impl Cholesky {
     ) {
         let n = self.pattern.n;
         assert!(x.len() == n && scale.len() == n && then.n() == n, "solve_lanes_then: sizes differ from n");
-        let shared = Arc::ptr_eq(&self.pattern.symbolic, &then.pattern.symbolic)
-            && self.substitutes_in_place()
-            && then.substitutes_in_place();
-        if !shared {
+        let shared = match (self.substitution(), then.substitution()) {
+            (Some(first), Some(second)) if Arc::ptr_eq(&self.pattern.symbolic, &then.pattern.symbolic) => {
+                Some((first, second))
+            }
+            _ => None,
+        };
+        let Some((first, second)) = shared else {
             self.solve_lanes(x, scratch);
             for (v, m) in x.iter_mut().zip(scale) {
                 for c in v.iter_mut() {
@@ -774,10 +780,10 @@ impl Cholesky {
             }
             then.solve_lanes(x, scratch);
             return;
-        }
+        };
         let fwd = self.pattern.symbolic.perm().map(|p| p.arrays().0);
         gather(fwd, x, scratch);
-        self.substitute(&mut scratch[..]);
+        self.substitute(first, &mut scratch[..]);
         match fwd {
             Some(f) => {
                 for (v, &r) in scratch.iter_mut().zip(f) {
@@ -795,31 +801,40 @@ impl Cholesky {
                 }
             }
         }
-        then.substitute(&mut scratch[..]);
+        then.substitute(second, &mut scratch[..]);
         scatter(fwd, scratch, x);
     }
 
-    /// Whether [`Cholesky::substitute`] applies (every factor but an
-    /// unforced supernodal analysis, which is never built).
-    fn substitutes_in_place(&self) -> bool {
-        self.pattern.supernodal.is_some() || matches!(self.pattern.symbolic.raw(), SymbolicCholeskyRaw::Simplicial(_))
+    /// How this factor substitutes in its own ordering: supernodal
+    /// blocks, or simplicial columns; `None` for an unforced supernodal
+    /// analysis, which is never built.
+    fn substitution(&self) -> Option<Substitution<'_>> {
+        match (&self.pattern.supernodal, self.pattern.symbolic.raw()) {
+            (Some(sup), _) => Some(Substitution::Supernodal(sup)),
+            (None, SymbolicCholeskyRaw::Simplicial(sym)) => Some(Substitution::Simplicial(sym.col_ptr(), sym.row_idx())),
+            (None, SymbolicCholeskyRaw::Supernodal(_)) => None,
+        }
     }
 
     /// Forward and backward substitution of `y`, given in the factor's
-    /// ordering (see [`Cholesky::substitutes_in_place`]).
-    fn substitute<const W: usize>(&self, y: &mut [[f64; W]]) {
+    /// ordering, as `how` (from [`Cholesky::substitution`]) says.
+    fn substitute<const W: usize>(&self, how: Substitution<'_>, y: &mut [[f64; W]]) {
         let lv = &self.values;
-        match (&self.pattern.supernodal, self.pattern.symbolic.raw()) {
-            (Some(sup), _) => substitute_supernodal(sup, lv, &self.inv_diag, y),
-            (None, SymbolicCholeskyRaw::Simplicial(sym)) => faer::traits::pulp::Arch::new().dispatch(LanesSolve {
-                cp: sym.col_ptr(),
-                ri: sym.row_idx(),
-                lv,
-                y,
-            }),
-            (None, SymbolicCholeskyRaw::Supernodal(_)) => {}
+        match how {
+            Substitution::Supernodal(sup) => substitute_supernodal(sup, lv, &self.inv_diag, y),
+            Substitution::Simplicial(cp, ri) => {
+                faer::traits::pulp::Arch::new().dispatch(LanesSolve { cp, ri, lv, y })
+            }
         }
     }
+}
+
+/// A factor's own substitution (see [`Cholesky::substitution`]).
+#[derive(Clone, Copy)]
+enum Substitution<'a> {
+    Supernodal(&'a Supernodal),
+    /// Column pointers and row indices of the simplicial factor.
+    Simplicial(&'a [u32], &'a [u32]),
 }
 
 /// `scratch = P x` for the forward permutation `fwd` (`scratch[k] = x[fwd[k]]`).
