@@ -26,9 +26,7 @@
 //! supernodal and ordered for two-thread triangular solves
 //! (`Cholesky::factor_two_way`), the two factors of `P` are computed side
 //! by side, and they reuse their symbolic analysis while the topology is
-//! unchanged. With two distinct factors, `P⁻¹` is applied in its
-//! partial-fraction form, two independent solves side by side (see
-//! [`Preconditioner`]).
+//! unchanged.
 
 use dynmesh_mesh::CsrMatrix;
 use dynmesh_spectral::{Cholesky, mass_plus_stiffness};
@@ -175,27 +173,12 @@ fn for_blocks<const W: usize, F: Fn(usize, &mut [Lanes<W>]) + Sync>(out: &mut [L
 }
 
 /// The product preconditioner `P = S_a M⁻¹ S_b` (see the module doc).
-///
-/// With `K = M⁻¹W̃`, `S_a = M(√ξ + aK)` and `S_b = M(√ξ + bK)` are
-/// functions of one operator, so for `a ≠ b` the inverse splits in partial
-/// fractions, `P⁻¹ = (a S_a⁻¹ − b S_b⁻¹) / (√ξ (a − b))`: two independent
-/// solves, side by side on two threads, each factor read by one thread
-/// only, instead of one solve after the other. The difference of the two
-/// terms loses at most a factor
-/// `R = (a + b)/(a − b) + 2abλ_max/(√ξ(a − b))` of relative precision
-/// (`λ_max` the largest eigenvalue of `K`, bounded by Gershgorin; `R ≈ 20`
-/// for `cell_contraction` on 10,242 vertices); the split form is used
-/// while `R ≤` [`SPLIT_MAX_LOSS`], the product form otherwise (`a` close
-/// to `b`).
 #[derive(Debug)]
 struct Preconditioner {
     sa: Cholesky,
     /// `None` when `S_b = S_a`.
     sb: Option<Cholesky>,
     mass: Vec<f64>,
-    /// The weights `(a, −b) / (√ξ (a − b))` of the partial-fraction form,
-    /// when it is used.
-    split: Option<(f64, f64)>,
     /// The coefficients it was built for.
     c1: f64,
     c2: f64,
@@ -217,7 +200,7 @@ impl Preconditioner {
         if beta == 0.0 {
             let s = mass_plus_stiffness(op.w, op.mass, op.xi, -alpha);
             let sa = factor(reuse, &s)?;
-            return Ok(Self { sa, sb: None, mass: Vec::new(), split: None, c1: op.c1, c2: op.c2 });
+            return Ok(Self { sa, sb: None, mass: Vec::new(), c1: op.c1, c2: op.c2 });
         }
         let disc = alpha * alpha - 4.0 * op.xi * beta;
         let (a, b) = if disc >= 0.0 {
@@ -240,35 +223,17 @@ impl Preconditioner {
             let sb = factor(Some(&sa), &mass_plus_stiffness(op.w, op.mass, sxi, -b))?;
             (sa, Some(sb))
         };
-        let split = if sb.is_some() && a > b { split_weights(op, sxi, a, b) } else { None };
-        Ok(Self { sa, sb, mass: op.mass.to_vec(), split, c1: op.c1, c2: op.c2 })
+        Ok(Self { sa, sb, mass: op.mass.to_vec(), c1: op.c1, c2: op.c2 })
     }
 
     /// `z ← P⁻¹ z` on interleaved columns.
-    fn apply<const W: usize>(&self, z: &mut [Lanes<W>], scratch: &mut [Vec<Lanes<W>>; 2]) {
-        match (&self.sb, self.split) {
-            (Some(sb), Some(weights)) => self.sa.solve_lanes_sum(sb, weights, z, scratch),
-            _ if self.mass.is_empty() => self.sa.solve_lanes(z, &mut scratch[0]),
-            (sb, _) => self.sa.solve_lanes_then(sb.as_ref().unwrap_or(&self.sa), &self.mass, z, &mut scratch[0]),
+    fn apply<const W: usize>(&self, z: &mut [Lanes<W>], scratch: &mut Vec<Lanes<W>>) {
+        if self.mass.is_empty() {
+            self.sa.solve_lanes(z, scratch);
+        } else {
+            self.sa.solve_lanes_then(self.sb.as_ref().unwrap_or(&self.sa), &self.mass, z, scratch);
         }
     }
-}
-
-/// The largest loss of relative precision allowed in the partial-fraction
-/// form of the preconditioner (see [`Preconditioner`]): it then still
-/// holds ten digits, far more than a preconditioner needs.
-pub const SPLIT_MAX_LOSS: f64 = 1e6;
-
-/// The partial-fraction weights `(a, −b) / (√ξ (a − b))` for `a > b ≥ 0`,
-/// or `None` when the bound on the loss of precision exceeds
-/// [`SPLIT_MAX_LOSS`].
-fn split_weights(op: &StiffOperator<'_>, sxi: f64, a: f64, b: f64) -> Option<(f64, f64)> {
-    // Gershgorin: λ_max(M⁻¹W̃) ≤ max_i Σ_j |W̃_ij| / M_i = max_i 2 W̃_ii / M_i
-    // (W̃ = −W has a positive diagonal and rows summing to zero).
-    let lambda_max = op.w.diagonal().iter().zip(op.mass).map(|(d, m)| -2.0 * d / m).fold(0.0f64, f64::max);
-    let loss = (a + b) / (a - b) + 2.0 * a * b * lambda_max / (sxi * (a - b));
-    let d = sxi * (a - b);
-    (loss.is_finite() && loss <= SPLIT_MAX_LOSS).then_some((a / d, -b / d))
 }
 
 /// Solves the velocity systems `𝒜 V = b` (three columns) and the
@@ -417,7 +382,7 @@ fn pcg_lanes<const W: usize>(
     basis: &[&[Lanes<W>]],
     try_preconditioned: bool,
 ) -> Result<(Vec<Lanes<W>>, usize), LabError> {
-    let mut scratch = [Vec::new(), Vec::new()];
+    let mut scratch = Vec::new();
     let scratch = &mut scratch;
     let n = b.len();
     let bn = block_dots(b, b).map(f64::sqrt);
@@ -803,33 +768,6 @@ mod tests {
             }
             assert!(x.iter().all(|v| v[c].is_finite()));
         }
-    }
-
-    #[test]
-    fn the_partial_fraction_form_of_the_preconditioner_is_its_product_form() {
-        let m = icosphere(4, 1.0);
-        let (w, mass) = laplacian_and_mass(&m);
-        let n = mass.len();
-        let x0: Vec<Lanes<4>> = (0..n).map(|i| std::array::from_fn(|c| ((i * (c + 2)) as f64 * 0.13).cos())).collect();
-        // cell_contraction's coefficients (a/b ≈ 26) and nearly equal roots.
-        for (c1, c2) in [(-0.075, 2e-4), (-0.02 * (1.0 + 1e-6), 1e-4)] {
-            let op = StiffOperator { w: &w, mass: &mass, xi: 1.0, c1, c2 };
-            let p = Preconditioner::new(&op, None).unwrap();
-            assert!(p.split.is_some(), "c1 {c1}: the split form is used");
-            let mut split = x0.clone();
-            p.apply(&mut split, &mut [Vec::new(), Vec::new()]);
-            let mut product = x0.clone();
-            p.sa.solve_lanes_then(p.sb.as_ref().unwrap(), &p.mass, &mut product, &mut Vec::new());
-            for c in 0..4 {
-                let d: f64 = split.iter().zip(&product).map(|(a, b)| (a[c] - b[c]).powi(2)).sum::<f64>().sqrt();
-                let s: f64 = product.iter().map(|b| b[c] * b[c]).sum::<f64>().sqrt();
-                assert!(d <= 1e-9 * s, "c1 {c1}, lane {c}: relative difference {:e}", d / s);
-            }
-        }
-        // Roots closer than the precision bound allows: the product form.
-        let op = StiffOperator { w: &w, mass: &mass, xi: 1.0, c1: -0.02 * (1.0 + 1e-13), c2: 1e-4 };
-        let p = Preconditioner::new(&op, None).unwrap();
-        assert!(p.sb.is_some() && p.split.is_none());
     }
 
     #[test]

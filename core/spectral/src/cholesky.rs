@@ -805,65 +805,6 @@ impl Cholesky {
         scatter(fwd, scratch, x);
     }
 
-    /// `x ← wa·A⁻¹x + wb·B⁻¹x` on interleaved columns, with `A` this
-    /// factor and `B = other`: the two solves are independent, so when the
-    /// factors share their ordering (a refactorisation of the same
-    /// analysis) `x` is put in that ordering once, the two substitutions
-    /// run side by side (rayon), each on one thread, and the sum is taken
-    /// while putting `x` back. `scratch` holds the two working copies.
-    /// Deterministic: the same bits on any thread count.
-    ///
-    /// # Panics
-    /// If `x.len()` or `other.n()` is not `n`.
-    pub fn solve_lanes_sum<const W: usize>(
-        &self,
-        other: &Cholesky,
-        (wa, wb): (f64, f64),
-        x: &mut [[f64; W]],
-        scratch: &mut [Vec<[f64; W]>; 2],
-    ) {
-        let n = self.pattern.n;
-        assert!(x.len() == n && other.n() == n, "solve_lanes_sum: sizes differ from n");
-        let shared = match (self.substitution(), other.substitution()) {
-            (Some(first), Some(second)) if Arc::ptr_eq(&self.pattern.symbolic, &other.pattern.symbolic) => {
-                Some((first, second))
-            }
-            _ => None,
-        };
-        let [ya, yb] = scratch;
-        let Some((first, second)) = shared else {
-            yb.clear();
-            yb.extend_from_slice(x);
-            let mut sb = Vec::new();
-            rayon::join(|| self.solve_lanes(x, ya), || other.solve_lanes(yb, &mut sb));
-            for (v, b) in x.iter_mut().zip(yb.iter()) {
-                *v = std::array::from_fn(|c| wa * v[c] + wb * b[c]);
-            }
-            return;
-        };
-        let fwd = self.pattern.symbolic.perm().map(|p| p.arrays().0);
-        gather(fwd, x, ya);
-        yb.clear();
-        yb.extend_from_slice(ya);
-        rayon::join(
-            || self.substitute_on(first, &mut ya[..], false),
-            || other.substitute_on(second, &mut yb[..], false),
-        );
-        let sum = |a: &[f64; W], b: &[f64; W]| -> [f64; W] { std::array::from_fn(|c| wa * a[c] + wb * b[c]) };
-        match fwd {
-            Some(f) => {
-                for ((a, b), &r) in ya.iter().zip(yb.iter()).zip(f) {
-                    x[r as usize] = sum(a, b);
-                }
-            }
-            None => {
-                for ((v, a), b) in x.iter_mut().zip(ya.iter()).zip(yb.iter()) {
-                    *v = sum(a, b);
-                }
-            }
-        }
-    }
-
     /// How this factor substitutes in its own ordering: supernodal
     /// blocks, or simplicial columns; `None` for an unforced supernodal
     /// analysis, which is never built.
@@ -878,15 +819,9 @@ impl Cholesky {
     /// Forward and backward substitution of `y`, given in the factor's
     /// ordering, as `how` (from [`Cholesky::substitution`]) says.
     fn substitute<const W: usize>(&self, how: Substitution<'_>, y: &mut [[f64; W]]) {
-        self.substitute_on(how, y, true);
-    }
-
-    /// [`Cholesky::substitute`], with the two groups of a two-way factor
-    /// side by side only with `par`.
-    fn substitute_on<const W: usize>(&self, how: Substitution<'_>, y: &mut [[f64; W]], par: bool) {
         let lv = &self.values;
         match how {
-            Substitution::Supernodal(sup) => substitute_supernodal(sup, lv, &self.inv_diag, y, par),
+            Substitution::Supernodal(sup) => substitute_supernodal(sup, lv, &self.inv_diag, y),
             Substitution::Simplicial(cp, ri) => {
                 faer::traits::pulp::Arch::new().dispatch(LanesSolve { cp, ri, lv, y })
             }
@@ -970,7 +905,7 @@ fn substitute_lanes<const W: usize>(cp: &[u32], ri: &[u32], lv: &[f64], y: &mut 
 /// two groups on two threads (their contributions to the top rows are
 /// summed afterwards in a fixed order, so the result does not depend on
 /// the threads' timing), the top on one.
-fn substitute_supernodal<const W: usize>(sup: &Supernodal, lv: &[f64], inv_diag: &[f64], y: &mut [[f64; W]], par: bool) {
+fn substitute_supernodal<const W: usize>(sup: &Supernodal, lv: &[f64], inv_diag: &[f64], y: &mut [[f64; W]]) {
     let n = y.len();
     let (ea, eb) = (sup.split.a, sup.split.a + sup.split.b);
     let nt = n - eb;
@@ -989,8 +924,7 @@ fn substitute_supernodal<const W: usize>(sup: &Supernodal, lv: &[f64], inv_diag:
         Pieces { pieces, below: &sup.below, lv, inv_diag, lo, eb, y, max_off: sup.max_off }
     }
     let f = (sup, lv, inv_diag);
-    let (acc_a, acc_b) = join_if(
-        par,
+    let (acc_a, acc_b) = rayon::join(
         || arch.dispatch(PiecesForward { p: group(f, pa, 0, eb, &mut *ya), nt }),
         || arch.dispatch(PiecesForward { p: group(f, pb, ea, eb, &mut *yb), nt }),
     );
@@ -1003,17 +937,10 @@ fn substitute_supernodal<const W: usize>(sup: &Supernodal, lv: &[f64], inv_diag:
     arch.dispatch(PiecesForward { p: group(f, pt, eb, n, &mut *yt), nt: 0 });
     arch.dispatch(PiecesBackward { p: group(f, pt, eb, n, &mut *yt), top: &[] });
     let yt: &[[f64; W]] = yt;
-    join_if(
-        par,
+    rayon::join(
         || arch.dispatch(PiecesBackward { p: group(f, pa, 0, eb, ya), top: yt }),
         || arch.dispatch(PiecesBackward { p: group(f, pb, ea, eb, yb), top: yt }),
     );
-}
-
-/// `rayon::join(a, b)` with `par`, else `(a(), b())`.
-#[inline(always)]
-fn join_if<A: FnOnce() -> RA + Send, B: FnOnce() -> RB + Send, RA: Send, RB: Send>(par: bool, a: A, b: B) -> (RA, RB) {
-    if par { rayon::join(a, b) } else { (a(), b()) }
 }
 
 /// Pieces of a supernodal factor whose rows `r < eb` are held in `y` (at
@@ -1463,35 +1390,6 @@ mod tests {
             let mut x = x0.clone();
             a.solve_lanes_then(then, &mass, &mut x, &mut scratch);
             assert_eq!(x, expected, "the same bits");
-        }
-    }
-
-    #[test]
-    fn a_weighted_sum_of_two_solves_is_the_two_solves_summed() {
-        let mesh = icosphere(4, 1.0);
-        let (w, mass) = (cotan_laplacian(&mesh), vertex_areas(&mesh));
-        let a = Cholesky::factor_two_way(&mass_plus_stiffness(&w, &mass, 1.0, -0.07)).unwrap();
-        let b = a.refactor(&mass_plus_stiffness(&w, &mass, 1.0, -0.003)).unwrap();
-        let other = Cholesky::factor(&mass_plus_stiffness(&w, &mass, 1.0, -0.003)).unwrap();
-        let n = mass.len();
-        let x0: Vec<[f64; 4]> = (0..n).map(|i| std::array::from_fn(|c| ((i * (c + 2)) as f64 * 0.13).cos())).collect();
-        let weights = (1.04, -0.04);
-        // The shared ordering (side by side) and two orderings (the plain path).
-        for then in [&b, &other] {
-            let (mut xa, mut xb) = (x0.clone(), x0.clone());
-            a.solve_lanes(&mut xa, &mut Vec::new());
-            then.solve_lanes(&mut xb, &mut Vec::new());
-            let expected: Vec<[f64; 4]> = xa
-                .iter()
-                .zip(&xb)
-                .map(|(p, q)| std::array::from_fn(|c| weights.0 * p[c] + weights.1 * q[c]))
-                .collect();
-            for threads in [1, 2] {
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-                let mut x = x0.clone();
-                pool.install(|| a.solve_lanes_sum(then, weights, &mut x, &mut [Vec::new(), Vec::new()]));
-                assert_eq!(x, expected, "the same bits on {threads} threads");
-            }
         }
     }
 
