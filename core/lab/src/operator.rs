@@ -236,6 +236,10 @@ impl Preconditioner {
     }
 }
 
+/// The velocity `V` and the unit-pressure response `V_p` by rows
+/// `[x, y, z, 0]` ([`VelocitySolver::solve_lanes`]).
+pub type SolvedRows<'a> = (&'a [[f64; 4]], &'a [[f64; 4]]);
+
 /// Solves the velocity systems `𝒜 V = b` (three columns) and the
 /// unit-pressure response `𝒜 V_p = M n`.
 ///
@@ -302,10 +306,38 @@ impl VelocitySolver {
 
     /// Solves `𝒜 V = b` for `b` (`n × 3`, column-major) and returns `V` and
     /// the unit-pressure response `V_p` (`n × 3`); `mn` is `M n` of the
-    /// current geometry. Errors: [`LabError::Solver`] when a factorisation
-    /// fails or the iterations do not converge.
+    /// current geometry. [`VelocitySolver::solve_lanes`] on columns.
     pub fn solve(&mut self, op: &StiffOperator<'_>, b: &[f64], mn: &[f64]) -> Result<(Vec<f64>, Vec<f64>), LabError> {
         let n = op.mass.len();
+        let interleave = |src: &[f64]| -> Vec<[f64; 4]> { (0..n).map(|i| [src[i], src[n + i], src[2 * n + i], 0.0]).collect() };
+        let columns = |lanes: &[[f64; 4]]| -> Vec<f64> {
+            let mut v = vec![0.0; 3 * n];
+            for (i, l) in lanes.iter().enumerate() {
+                v[i] = l[0];
+                v[n + i] = l[1];
+                v[2 * n + i] = l[2];
+            }
+            v
+        };
+        let (v, vp) = self.solve_lanes(op, interleave(b), &interleave(mn))?;
+        Ok((columns(v), columns(vp)))
+    }
+
+    /// Solves `𝒜 V = b` for `b` given by rows `[b_x, b_y, b_z, 0]` and
+    /// returns `V` and the unit-pressure response `V_p` the same way (the
+    /// fourth entry 0); `mn` is `M n` of the current geometry, by rows.
+    /// Errors: [`LabError::Solver`] when a factorisation fails or the
+    /// iterations do not converge.
+    pub fn solve_lanes(
+        &mut self,
+        op: &StiffOperator<'_>,
+        b: Vec<[f64; 4]>,
+        mn: &[[f64; 4]],
+    ) -> Result<SolvedRows<'_>, LabError> {
+        let n = op.mass.len();
+        if b.len() != n || mn.len() != n {
+            return Err(LabError::Internal(format!("{} and {} right-hand rows for {n} vertices", b.len(), mn.len())));
+        }
         self.solves += 1;
         let fresh = match &self.pre {
             Some(p) => self.age >= self.age_limit() || !p.fits(op),
@@ -321,25 +353,12 @@ impl VelocitySolver {
         }
         self.age += 1;
         let pre = self.pre.as_ref().ok_or_else(|| LabError::Internal("no preconditioner".into()))?;
-        let interleave = |src: &[f64]| -> Vec<Lanes<4>> { (0..n).map(|i| [src[i], src[n + i], src[2 * n + i], 0.0]).collect() };
-        let columns = |lanes: &[Lanes<4>]| -> Vec<f64> {
-            let mut v = vec![0.0; 3 * n];
-            for (i, l) in lanes.iter().enumerate() {
-                v[i] = l[0];
-                v[n + i] = l[1];
-                v[2 * n + i] = l[2];
-            }
-            v
-        };
         let guesses: Vec<&Vec<Lanes<4>>> = self.previous.iter().filter(|v| v.len() == n).collect();
         let velocity = if fresh || self.pressure_response.len() != n {
             // Velocity and pressure response in one run; a new preconditioner
             // is worth trying as a start (`P⁻¹b` is exact when `P = 𝒜`).
-            let rhs: Vec<Lanes<8>> = interleave(b)
-                .iter()
-                .zip(interleave(mn))
-                .map(|(v, p)| [v[0], v[1], v[2], 0.0, p[0], p[1], p[2], 0.0])
-                .collect();
+            let rhs: Vec<Lanes<8>> =
+                b.iter().zip(mn).map(|(v, p)| [v[0], v[1], v[2], 0.0, p[0], p[1], p[2], 0.0]).collect();
             let old_p = (self.pressure_response.len() == n).then_some(&self.pressure_response);
             let join = |v: &[Lanes<4>]| -> Vec<Lanes<8>> {
                 (0..n)
@@ -357,14 +376,13 @@ impl VelocitySolver {
             x.iter().map(|l| [l[0], l[1], l[2], 0.0]).collect::<Vec<Lanes<4>>>()
         } else {
             let basis: Vec<&[Lanes<4>]> = guesses.iter().map(|g| g.as_slice()).collect();
-            let (x, it) = pcg_lanes(op, pre, &interleave(b), &basis, false)?;
+            let (x, it) = pcg_lanes(op, pre, &b, &basis, false)?;
             self.iterations += it as u64;
             x
         };
-        let v = columns(&velocity);
         self.previous.insert(0, velocity);
         self.previous.truncate(VELOCITY_HISTORY);
-        Ok((v, columns(&self.pressure_response)))
+        Ok((&self.previous[0], &self.pressure_response))
     }
 }
 

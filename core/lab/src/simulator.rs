@@ -382,35 +382,36 @@ impl Simulator {
     }
 
     fn step_on_worker(&mut self, dt_cap: f64) -> Result<StepReport, LabError> {
-        let n = self.conn.n_vertices;
         let mut clock = PhaseClock::start();
         let f = self.forces();
-        clock.lap(&mut self.timings.forces);
-        let mut rhs = vec![0.0; 3 * n];
-        for i in 0..n {
-            let mut fi = f.total[i];
-            if let Some(cap) = self.config.max_force {
-                let l = norm(fi);
-                if l > cap {
-                    fi = scale(fi, cap / l);
-                }
-            }
-            let a = self.geom.vertex_area[i];
-            for d in 0..3 {
-                rhs[d * n + i] = a * fi[d];
-            }
-        }
-        // The unit pressure column: M n, component-wise.
-        let mut mn = vec![0.0; 3 * n];
-        for i in 0..n {
-            for d in 0..3 {
-                mn[d * n + i] = self.geom.vertex_area[i] * self.geom.vertex_normal[i][d];
-            }
-        }
         clock.lap(&mut self.timings.forces);
         let theta = self.config.stabilization;
         let xi = self.params.eta_drag;
         let v0 = self.initial_volume;
+        // The pressure of the previous step is applied with the forces;
+        // only its change goes through the unit-pressure response.
+        let p_known = match self.params.volume_constraint {
+            VolumeConstraint::Lagrange => self.last.pressure,
+            VolumeConstraint::Penalty => -self.params.k_v * (self.geom.volume - v0) / v0,
+            VolumeConstraint::None => 0.0,
+        };
+        // By rows: `M F + p M n` (F capped at max_force) and the unit
+        // pressure column `M n`.
+        let (b, mn): (Vec<[f64; 4]>, Vec<[f64; 4]>) = f
+            .total
+            .iter()
+            .zip(self.geom.vertex_area.iter().zip(&self.geom.vertex_normal))
+            .map(|(&fi, (&a, nn))| {
+                let fi = match self.config.max_force {
+                    Some(cap) if norm(fi) > cap => scale(fi, cap / norm(fi)),
+                    _ => fi,
+                };
+                let m = scale(*nn, a);
+                let r = add(scale(fi, a), scale(m, p_known));
+                ([r[0], r[1], r[2], 0.0], [m[0], m[1], m[2], 0.0])
+            })
+            .unzip();
+        clock.lap(&mut self.timings.forces);
         let mut dt = dt_cap;
         let mut resolves = 0usize;
         let (velocity, pressure) = loop {
@@ -420,37 +421,33 @@ impl Simulator {
             let c2 = theta * dt * f.kappa_max;
             let a = StiffOperator { w: &self.geom.w, mass: &self.geom.vertex_area, xi, c1, c2 };
             clock.lap(&mut self.timings.assemble);
-            // The pressure of the previous step is applied with the forces;
-            // only its change goes through the unit-pressure response.
-            let p_known = match self.params.volume_constraint {
-                VolumeConstraint::Lagrange => self.last.pressure,
-                VolumeConstraint::Penalty => -self.params.k_v * (self.geom.volume - v0) / v0,
-                VolumeConstraint::None => 0.0,
+            let solved = self.solver.solve_lanes(&a, b.clone(), &mn);
+            let (sol, vp) = match solved {
+                Ok(s) => s,
+                Err(e) => return Err(self.unstable(&format!("{e}"))),
             };
-            let b: Vec<f64> = rhs.iter().zip(&mn).map(|(f, m)| f + p_known * m).collect();
-            let (sol, vp) = self.solver.solve(&a, &b, &mn).map_err(|e| self.unstable(&format!("{e}")))?;
             clock.lap(&mut self.timings.solve);
-            let mut v: Vec<[f64; 3]> = (0..n).map(|i| [sol[i], sol[n + i], sol[2 * n + i]]).collect();
-            let mut p = p_known;
+            let flux = |v: &[[f64; 4]]| -> f64 { v.iter().zip(&mn).map(|(v, m)| v[0] * m[0] + v[1] * m[1] + v[2] * m[2]).sum() };
+            let mut dp = 0.0;
             if self.params.volume_constraint == VolumeConstraint::Lagrange {
-                let flux = |v: &dyn Fn(usize) -> [f64; 3]| -> f64 {
-                    (0..n).map(|i| self.geom.vertex_area[i] * dot(v(i), self.geom.vertex_normal[i])).sum()
-                };
                 let target = -self.config.volume_relaxation * (self.geom.volume - v0) / dt;
-                let fp = flux(&|i| [vp[i], vp[n + i], vp[2 * n + i]]);
-                let fv = flux(&|i| v[i]);
-                let dp = if fp > 0.0 { (target - fv) / fp } else { 0.0 };
-                for (i, vi) in v.iter_mut().enumerate() {
-                    *vi = add(*vi, scale([vp[i], vp[n + i], vp[2 * n + i]], dp));
-                }
-                p += dp;
+                let fp = flux(vp);
+                dp = if fp > 0.0 { (target - flux(sol)) / fp } else { 0.0 };
             }
-            if !self.config.tangential_flow {
-                for (vi, ni) in v.iter_mut().zip(&self.geom.vertex_normal) {
-                    *vi = scale(*ni, dot(*vi, *ni));
-                }
-            }
-            let vmax = v.iter().map(|x| norm(*x)).fold(0.0f64, f64::max);
+            let tangential = self.config.tangential_flow;
+            let mut vmax = 0.0f64;
+            let v: Vec<[f64; 3]> = sol
+                .iter()
+                .zip(vp)
+                .zip(&self.geom.vertex_normal)
+                .map(|((s, q), nn)| {
+                    let v = [s[0] + dp * q[0], s[1] + dp * q[1], s[2] + dp * q[2]];
+                    let v = if tangential { v } else { scale(*nn, dot(v, *nn)) };
+                    vmax = vmax.max(norm(v));
+                    v
+                })
+                .collect();
+            let p = p_known + dp;
             if !vmax.is_finite() || !p.is_finite() {
                 return Err(self.unstable("non-finite velocities"));
             }
@@ -469,6 +466,20 @@ impl Simulator {
             }
             break (v, p);
         };
+        self.finish_step(clock, f, dt, resolves, velocity, pressure)
+    }
+
+    /// The rest of a step once the velocity is known: the material move,
+    /// the regulator, ALE, refinement and the step's fields.
+    fn finish_step(
+        &mut self,
+        mut clock: PhaseClock,
+        f: Forces,
+        dt: f64,
+        resolves: usize,
+        velocity: Vec<[f64; 3]>,
+        pressure: f64,
+    ) -> Result<StepReport, LabError> {
         clock.lap(&mut self.timings.solve);
         let max_speed = velocity.iter().map(|x| norm(*x)).fold(0.0f64, f64::max);
         // Material move.
