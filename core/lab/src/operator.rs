@@ -622,52 +622,82 @@ fn galerkin_start<const W: usize>(
     (x, r)
 }
 
-/// Solves `A x = b` for a symmetric positive definite `A` by conjugate
-/// gradients with a Jacobi (diagonal) preconditioner, from `x` as the
-/// initial guess, to `‖b − Ax‖ ≤ tol ‖b‖`. Returns the iterations used, or
-/// `None` when `max_iter` was not enough (the caller then factors `A`).
-/// Used for the diffusion systems `M − Δt D W`, which are close to their
-/// diagonal at simulation time steps.
-pub fn jacobi_cg(a: &CsrMatrix, b: &[f64], x: &mut [f64], tol: f64, max_iter: usize) -> Option<usize> {
-    let n = a.n_rows();
-    let diag = a.diagonal();
+/// Solves `(M + βW) x = b` (the screened systems of implicit diffusion,
+/// `β = −Δt D`, with `M = diag(mass)` and `W` the cotangent stiffness) by
+/// conjugate gradients with a Jacobi preconditioner, matrix-free, from `x`
+/// as the initial guess, to `‖b − Ax‖ ≤ tol ‖b‖`. Each iteration is one
+/// pass for the product (with `pᵀAp` beside it) and one for the updates
+/// (with both dot products). Returns the iterations used, or `None` when
+/// `max_iter` was not enough or `A` is not positive definite on the way
+/// (the caller then factors `A`).
+pub fn screened_cg(
+    w: &CsrMatrix,
+    mass: &[f64],
+    beta: f64,
+    b: &[f64],
+    x: &mut [f64],
+    tol: f64,
+    max_iter: usize,
+) -> Option<usize> {
+    let n = mass.len();
+    if w.n_rows() != n || w.n_cols() != n || b.len() != n || x.len() != n {
+        return None;
+    }
+    let diag: Vec<f64> = w.diagonal().iter().zip(mass).map(|(d, m)| m + beta * d).collect();
     if diag.iter().any(|d| !(*d > 0.0)) {
         return None;
     }
-    let dot = |x: &[f64], y: &[f64]| -> f64 { x.iter().zip(y).map(|(a, b)| a * b).sum() };
-    let bn = dot(b, b).sqrt();
+    let (rp, ci, va) = (w.row_ptr(), w.col_idx(), w.values());
+    // y = A v; returns vᵀy.
+    let apply = |v: &[f64], y: &mut [f64]| -> f64 {
+        let mut vy = 0.0;
+        for (i, yi) in y.iter_mut().enumerate() {
+            let mut s = 0.0;
+            for k in rp[i]..rp[i + 1] {
+                s += va[k] * v[ci[k] as usize];
+            }
+            *yi = mass[i] * v[i] + beta * s;
+            vy += v[i] * *yi;
+        }
+        vy
+    };
+    let bn = b.iter().map(|v| v * v).sum::<f64>().sqrt();
     if bn == 0.0 {
         x.iter_mut().for_each(|v| *v = 0.0);
         return Some(0);
     }
-    let ax = a.mul_vec(x);
-    let mut r: Vec<f64> = b.iter().zip(&ax).map(|(b, y)| b - y).collect();
+    let mut ap = vec![0.0; n];
+    apply(x, &mut ap);
+    let mut r: Vec<f64> = b.iter().zip(&ap).map(|(b, y)| b - y).collect();
     let mut z: Vec<f64> = r.iter().zip(&diag).map(|(r, d)| r / d).collect();
     let mut p = z.clone();
-    let mut rz = dot(&r, &z);
+    let mut rz: f64 = r.iter().zip(&z).map(|(r, z)| r * z).sum();
+    let mut rr: f64 = r.iter().map(|r| r * r).sum();
     for it in 0..=max_iter {
-        if dot(&r, &r).sqrt() <= tol * bn {
+        if rr.sqrt() <= tol * bn {
             return Some(it);
         }
         if it == max_iter {
             break;
         }
-        let ap = a.mul_vec(&p);
-        let pap = dot(&p, &ap);
+        let pap = apply(&p, &mut ap);
         if !(pap > 0.0) {
             return None;
         }
         let alpha = rz / pap;
+        let (mut rz_new, mut rr_new) = (0.0, 0.0);
         for i in 0..n {
             x[i] += alpha * p[i];
             r[i] -= alpha * ap[i];
             z[i] = r[i] / diag[i];
+            rz_new += r[i] * z[i];
+            rr_new += r[i] * r[i];
         }
-        let rz_new = dot(&r, &z);
-        let beta = rz_new / rz;
+        let step = rz_new / rz;
         rz = rz_new;
-        for i in 0..n {
-            p[i] = z[i] + beta * p[i];
+        rr = rr_new;
+        for (pi, zi) in p.iter_mut().zip(&z) {
+            *pi = zi + step * *pi;
         }
     }
     None
@@ -786,6 +816,33 @@ mod tests {
             }
             assert!(x.iter().all(|v| v[c].is_finite()));
         }
+    }
+
+    #[test]
+    fn screened_cg_solves_the_diffusion_system_or_says_it_cannot() {
+        let m = icosphere(3, 1.0);
+        let (w, mass) = laplacian_and_mass(&m);
+        let n = mass.len();
+        let b: Vec<f64> = (0..n).map(|i| mass[i] * (1.0 + (i as f64 * 0.37).sin())).collect();
+        let exact = Cholesky::factor(&mass_plus_stiffness(&w, &mass, 1.0, -0.05)).unwrap().solve(&b);
+        for start in [vec![0.0; n], exact.iter().map(|v| v * 1.01).collect()] {
+            let mut x = start;
+            let it = screened_cg(&w, &mass, -0.05, &b, &mut x, 1e-12, 200).unwrap();
+            assert!(it > 0 && it < 60, "{it} iterations");
+            let err = x.iter().zip(&exact).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-9, "max error {err:e}");
+        }
+        // A good start needs fewer iterations; a zero right-hand side none.
+        let mut x = exact.clone();
+        assert_eq!(screened_cg(&w, &mass, -0.05, &b, &mut x, 1e-8, 200), Some(0));
+        let mut x = vec![1.0; n];
+        assert_eq!(screened_cg(&w, &mass, -0.05, &vec![0.0; n], &mut x, 1e-12, 200), Some(0));
+        assert!(x.iter().all(|&v| v == 0.0));
+        // Not positive definite (a negative diagonal), too few iterations,
+        // mismatched sizes: None, for the caller to factor instead.
+        assert_eq!(screened_cg(&w, &mass, 10.0, &b, &mut vec![0.0; n], 1e-12, 200), None);
+        assert_eq!(screened_cg(&w, &mass, -0.05, &b, &mut vec![0.0; n], 1e-12, 2), None);
+        assert_eq!(screened_cg(&w, &mass[1..], -0.05, &b, &mut vec![0.0; n], 1e-12, 200), None);
     }
 
     #[test]

@@ -114,7 +114,7 @@ pub struct Simulator {
     conn: Connectivity,
     geom: Geometry,
     solver: VelocitySolver,
-    diffusion: Option<Cholesky>,
+    diffusion: Diffusion,
     dt_max: f64,
     /// Initial volume `V0` (the constraint's target).
     pub initial_volume: f64,
@@ -208,7 +208,7 @@ impl Simulator {
             conn,
             geom,
             solver: VelocitySolver::default(),
-            diffusion: None,
+            diffusion: Diffusion::default(),
             dt_max: 0.0,
             last: StepFields::default(),
             last_dt: 0.0,
@@ -581,7 +581,7 @@ impl Simulator {
     /// the symbolic analyses.
     pub(crate) fn topology_changed(&mut self) {
         self.solver.invalidate();
-        self.diffusion = None;
+        self.diffusion = Diffusion::default();
     }
 
     /// Mean distance to `axis` (through the centroid) of the vertices within
@@ -656,6 +656,16 @@ impl PhaseClock {
     }
 }
 
+/// What the diffusion solves keep between steps: the factorisation used
+/// when the conjugate gradients do not converge, and the last change
+/// `c⁺ − c` of the solve (the next one starts from `c` plus it: the change
+/// varies slowly from step to step, so the start is closer than `c`).
+#[derive(Debug, Default)]
+struct Diffusion {
+    factor: Option<Cholesky>,
+    change: Vec<f64>,
+}
+
 /// The regulator update of a step on the moved geometry: implicit,
 /// mass-conserving diffusion `(M − Δt D W) c⁺ = M c`, exact linear
 /// turnover toward `c_eq`, and Maxwell remodelling of the reference
@@ -664,20 +674,26 @@ fn regulate(
     params: &ConstitutiveParams,
     geom: &Geometry,
     state: &mut State,
-    diffusion: &mut Option<Cholesky>,
+    diffusion: &mut Diffusion,
     dt: f64,
 ) -> Result<(), LabError> {
     let d = params.d_chem;
     if d > 0.0 {
-        let a = mass_plus_stiffness(&geom.w, &geom.vertex_area, 1.0, -dt * d);
-        let b: Vec<f64> = state.c.iter().zip(&geom.vertex_area).map(|(c, a)| c * a).collect();
-        let mut x = state.c.clone();
-        if operator::jacobi_cg(&a, &b, &mut x, DIFFUSION_TOLERANCE, 200).is_none() {
-            let chol = operator::factor(diffusion.as_ref(), &a)?;
+        let (w, mass, n) = (&geom.w, &geom.vertex_area, state.c.len());
+        let b: Vec<f64> = state.c.iter().zip(mass).map(|(c, a)| c * a).collect();
+        let mut x: Vec<f64> = if diffusion.change.len() == n {
+            state.c.iter().zip(&diffusion.change).map(|(c, dc)| c + dc).collect()
+        } else {
+            state.c.clone()
+        };
+        if operator::screened_cg(w, mass, -dt * d, &b, &mut x, DIFFUSION_TOLERANCE, 200).is_none() {
+            let a = mass_plus_stiffness(w, mass, 1.0, -dt * d);
+            let chol = operator::factor(diffusion.factor.as_ref(), &a)?;
             x.copy_from_slice(&b);
             chol.solve_in_place(&mut x);
-            *diffusion = Some(chol);
+            diffusion.factor = Some(chol);
         }
+        diffusion.change = x.iter().zip(&state.c).map(|(x, c)| x - c).collect();
         for (c, v) in state.c.iter_mut().zip(x) {
             *c = v.max(0.0);
         }
