@@ -443,7 +443,7 @@ impl Simulator {
                 .map(|((s, q), nn)| {
                     let v = [s[0] + dp * q[0], s[1] + dp * q[1], s[2] + dp * q[2]];
                     let v = if tangential { v } else { scale(*nn, dot(v, *nn)) };
-                    vmax = vmax.max(norm(v));
+                    vmax = max_or_nan(vmax, norm(v));
                     v
                 })
                 .collect();
@@ -721,6 +721,12 @@ fn regulate(
     Ok(())
 }
 
+/// The larger of `a` and `b`, NaN when either is (`f64::max` drops a NaN,
+/// which would hide a non-finite velocity from the stop check).
+fn max_or_nan(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) }
+}
+
 /// Area-weighted centroid of the vertices.
 pub fn centroid(g: &Geometry, x: &[[f64; 3]]) -> [f64; 3] {
     let mut c = [0.0; 3];
@@ -759,4 +765,18 @@ fn check_field(name: &str, f: &[f64], n: usize) -> Result<(), LabError> {
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::max_or_nan;
+
+    #[test]
+    fn the_largest_speed_keeps_a_nan() {
+        let fold = |v: &[f64]| v.iter().fold(0.0, |m, &x| max_or_nan(m, x));
+        assert_eq!(fold(&[0.5, 2.0, 1.0]), 2.0);
+        assert_eq!(fold(&[0.5, f64::INFINITY, 1.0]), f64::INFINITY);
+        assert!(fold(&[0.5, f64::NAN, 1.0]).is_nan(), "f64::max would give 1.0");
+        assert!(fold(&[f64::NAN, 3.0]).is_nan());
+    }
 }
