@@ -304,25 +304,6 @@ impl VelocitySolver {
         self.previous = Default::default();
     }
 
-    /// Solves `𝒜 V = b` for `b` (`n × 3`, column-major) and returns `V` and
-    /// the unit-pressure response `V_p` (`n × 3`); `mn` is `M n` of the
-    /// current geometry. [`VelocitySolver::solve_lanes`] on columns.
-    pub fn solve(&mut self, op: &StiffOperator<'_>, b: &[f64], mn: &[f64]) -> Result<(Vec<f64>, Vec<f64>), LabError> {
-        let n = op.mass.len();
-        let interleave = |src: &[f64]| -> Vec<[f64; 4]> { (0..n).map(|i| [src[i], src[n + i], src[2 * n + i], 0.0]).collect() };
-        let columns = |lanes: &[[f64; 4]]| -> Vec<f64> {
-            let mut v = vec![0.0; 3 * n];
-            for (i, l) in lanes.iter().enumerate() {
-                v[i] = l[0];
-                v[n + i] = l[1];
-                v[2 * n + i] = l[2];
-            }
-            v
-        };
-        let (v, vp) = self.solve_lanes(op, interleave(b), &interleave(mn))?;
-        Ok((columns(v), columns(vp)))
-    }
-
     /// Solves `𝒜 V = b` for `b` given by rows `[b_x, b_y, b_z, 0]` and
     /// returns `V` and the unit-pressure response `V_p` the same way (the
     /// fourth entry 0); `mn` is `M n` of the current geometry, by rows.
@@ -331,7 +312,7 @@ impl VelocitySolver {
     pub fn solve_lanes(
         &mut self,
         op: &StiffOperator<'_>,
-        b: Vec<[f64; 4]>,
+        b: &[[f64; 4]],
         mn: &[[f64; 4]],
     ) -> Result<SolvedRows<'_>, LabError> {
         let n = op.mass.len();
@@ -376,7 +357,7 @@ impl VelocitySolver {
             x.iter().map(|l| [l[0], l[1], l[2], 0.0]).collect::<Vec<Lanes<4>>>()
         } else {
             let basis: Vec<&[Lanes<4>]> = guesses.iter().map(|g| g.as_slice()).collect();
-            let (x, it) = pcg_lanes(op, pre, &b, &basis, false)?;
+            let (x, it) = pcg_lanes(op, pre, b, &basis, false)?;
             self.iterations += it as u64;
             x
         };
@@ -719,6 +700,20 @@ mod tests {
     use super::*;
     use dynmesh_mesh::{laplacian_and_mass, shapes::icosphere};
 
+    /// [`VelocitySolver::solve_lanes`] on `n × 3` column-major data.
+    fn solve_columns(
+        s: &mut VelocitySolver,
+        op: &StiffOperator<'_>,
+        b: &[f64],
+        mn: &[f64],
+    ) -> Result<(Vec<f64>, Vec<f64>), LabError> {
+        let n = op.mass.len();
+        let rows = |src: &[f64]| -> Vec<[f64; 4]> { (0..n).map(|i| [src[i], src[n + i], src[2 * n + i], 0.0]).collect() };
+        let columns = |lanes: &[[f64; 4]]| -> Vec<f64> { (0..3 * n).map(|k| lanes[k % n][k / n]).collect() };
+        let (v, vp) = s.solve_lanes(op, &rows(b), &rows(mn))?;
+        Ok((columns(v), columns(vp)))
+    }
+
     fn dense_operator(w: &CsrMatrix, mass: &[f64], xi: f64, c1: f64, c2: f64) -> Vec<Vec<f64>> {
         let wd = w.to_dense();
         let n = mass.len();
@@ -777,7 +772,7 @@ mod tests {
                 op.apply(&v[c * n..(c + 1) * n], &mut b[c * n..(c + 1) * n]);
             }
             let before = s.iterations;
-            let (x, _) = s.solve(&op, &b, &mn).unwrap();
+            let (x, _) = solve_columns(&mut s, &op, &b, &mn).unwrap();
             iterations.push(s.iterations - before);
             let err = x.iter().zip(&v).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
             assert!(err < 1e-6, "solve {k}: error {err:e}");
@@ -856,7 +851,7 @@ mod tests {
         for (c1, c2, exact) in [(-0.0, 2e-4, false), (-0.02, 2e-4, false), (-0.2, 1e-4, true), (-0.05, 0.0, true)] {
             let op = StiffOperator { w: &w, mass: &mass, xi: 1.0, c1, c2 };
             let mut s = VelocitySolver::default();
-            let (v, vp) = s.solve(&op, &b, &mn).unwrap();
+            let (v, vp) = solve_columns(&mut s, &op, &b, &mn).unwrap();
             for c in 0..3 {
                 let mut y = vec![0.0; n];
                 op.apply(&v[c * n..(c + 1) * n], &mut y);

@@ -402,8 +402,8 @@ impl Simulator {
             .iter()
             .zip(self.geom.vertex_area.iter().zip(&self.geom.vertex_normal))
             .map(|(&fi, (&a, nn))| {
-                let fi = match self.config.max_force {
-                    Some(cap) if norm(fi) > cap => scale(fi, cap / norm(fi)),
+                let fi = match (self.config.max_force, norm(fi)) {
+                    (Some(cap), l) if l > cap => scale(fi, cap / l),
                     _ => fi,
                 };
                 let m = scale(*nn, a);
@@ -414,14 +414,14 @@ impl Simulator {
         clock.lap(&mut self.timings.forces);
         let mut dt = dt_cap;
         let mut resolves = 0usize;
-        let (velocity, pressure) = loop {
+        let (velocity, pressure, max_speed) = loop {
             let c1 = -self.params.eta_s
                 - theta * dt * f.s_max
                 - theta * dt * SHELL_STIFFNESS_FACTOR * (self.params.e_shear + self.params.e_area);
             let c2 = theta * dt * f.kappa_max;
             let a = StiffOperator { w: &self.geom.w, mass: &self.geom.vertex_area, xi, c1, c2 };
             clock.lap(&mut self.timings.assemble);
-            let solved = self.solver.solve_lanes(&a, b.clone(), &mn);
+            let solved = self.solver.solve_lanes(&a, &b, &mn);
             let (sol, vp) = match solved {
                 Ok(s) => s,
                 Err(e) => return Err(self.unstable(&format!("{e}"))),
@@ -464,24 +464,9 @@ impl Simulator {
                 resolves += 1;
                 continue;
             }
-            break (v, p);
+            break (v, p, vmax);
         };
-        self.finish_step(clock, f, dt, resolves, velocity, pressure)
-    }
-
-    /// The rest of a step once the velocity is known: the material move,
-    /// the regulator, ALE, refinement and the step's fields.
-    fn finish_step(
-        &mut self,
-        mut clock: PhaseClock,
-        f: Forces,
-        dt: f64,
-        resolves: usize,
-        velocity: Vec<[f64; 3]>,
-        pressure: f64,
-    ) -> Result<StepReport, LabError> {
         clock.lap(&mut self.timings.solve);
-        let max_speed = velocity.iter().map(|x| norm(*x)).fold(0.0f64, f64::max);
         // Material move.
         let old_area = self.geom.vertex_area.clone();
         for (x, v) in self.state.positions.iter_mut().zip(&velocity) {
