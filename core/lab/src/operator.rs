@@ -26,10 +26,15 @@
 //! supernodal and ordered for two-thread triangular solves
 //! (`Cholesky::factor_two_way`), the two factors of `P` are computed side
 //! by side, and they reuse their symbolic analysis while the topology is
-//! unchanged.
+//! unchanged. After the first solve, a kept `P` is applied with its
+//! factors rounded to single precision (`RoundedCholesky`: half the bytes
+//! to read, arithmetic in double precision, exactly SPD factors of
+//! matrices within about 10⁻⁷ of `S_a` and `S_b`): the preconditioner only
+//! has to be close to `𝒜`, the residual is that of `𝒜` in double
+//! precision.
 
 use dynmesh_mesh::CsrMatrix;
-use dynmesh_spectral::{Cholesky, mass_plus_stiffness};
+use dynmesh_spectral::{Cholesky, RoundedCholesky, mass_plus_stiffness};
 use rayon::prelude::*;
 
 use crate::LabError;
@@ -178,6 +183,10 @@ struct Preconditioner {
     sa: Cholesky,
     /// `None` when `S_b = S_a`.
     sb: Option<Cholesky>,
+    /// The factors rounded to single precision (see the module doc), which
+    /// the solves of a kept preconditioner read.
+    ra: RoundedCholesky,
+    rb: Option<RoundedCholesky>,
     mass: Vec<f64>,
     /// The coefficients it was built for.
     c1: f64,
@@ -200,7 +209,7 @@ impl Preconditioner {
         if beta == 0.0 {
             let s = mass_plus_stiffness(op.w, op.mass, op.xi, -alpha);
             let sa = factor(reuse, &s)?;
-            return Ok(Self { sa, sb: None, mass: Vec::new(), c1: op.c1, c2: op.c2 });
+            return Ok(Self { ra: sa.rounded(), sa, sb: None, rb: None, mass: Vec::new(), c1: op.c1, c2: op.c2 });
         }
         let disc = alpha * alpha - 4.0 * op.xi * beta;
         let (a, b) = if disc >= 0.0 {
@@ -223,15 +232,20 @@ impl Preconditioner {
             let sb = factor(Some(&sa), &mass_plus_stiffness(op.w, op.mass, sxi, -b))?;
             (sa, Some(sb))
         };
-        Ok(Self { sa, sb, mass: op.mass.to_vec(), c1: op.c1, c2: op.c2 })
+        let (ra, rb) = (sa.rounded(), sb.as_ref().map(Cholesky::rounded));
+        Ok(Self { sa, sb, ra, rb, mass: op.mass.to_vec(), c1: op.c1, c2: op.c2 })
     }
 
-    /// `z ← P⁻¹ z` on interleaved columns.
-    fn apply<const W: usize>(&self, z: &mut [Lanes<W>], scratch: &mut Vec<Lanes<W>>) {
-        if self.mass.is_empty() {
-            self.sa.solve_lanes(z, scratch);
-        } else {
-            self.sa.solve_lanes_then(self.sb.as_ref().unwrap_or(&self.sa), &self.mass, z, scratch);
+    /// `z ← P⁻¹ z` on interleaved columns; with `exact`, by the factors
+    /// themselves (the first solve after factoring, where `P` may be `𝒜`
+    /// and `P⁻¹b` the solution), otherwise by the rounded ones (a kept
+    /// preconditioner, only close to the current `𝒜` anyway).
+    fn apply<const W: usize>(&self, z: &mut [Lanes<W>], scratch: &mut Vec<Lanes<W>>, exact: bool) {
+        match (exact, self.mass.is_empty()) {
+            (true, true) => self.sa.solve_lanes(z, scratch),
+            (true, false) => self.sa.solve_lanes_then(self.sb.as_ref().unwrap_or(&self.sa), &self.mass, z, scratch),
+            (false, true) => self.ra.solve_lanes(z, scratch),
+            (false, false) => self.ra.solve_lanes_then(self.rb.as_ref().unwrap_or(&self.ra), &self.mass, z, scratch),
         }
     }
 }
@@ -351,13 +365,13 @@ impl VelocitySolver {
             };
             let joined: Vec<Vec<Lanes<8>>> = guesses.iter().map(|g| join(g)).collect();
             let basis: Vec<&[Lanes<8>]> = joined.iter().map(Vec::as_slice).collect();
-            let (x, it) = pcg_lanes(op, pre, &rhs, &basis, true)?;
+            let (x, it) = pcg_lanes(op, pre, &rhs, &basis, true, fresh)?;
             self.iterations += it as u64;
             self.pressure_response = x.iter().map(|l| [l[4], l[5], l[6], 0.0]).collect();
             x.iter().map(|l| [l[0], l[1], l[2], 0.0]).collect::<Vec<Lanes<4>>>()
         } else {
             let basis: Vec<&[Lanes<4>]> = guesses.iter().map(|g| g.as_slice()).collect();
-            let (x, it) = pcg_lanes(op, pre, b, &basis, false)?;
+            let (x, it) = pcg_lanes(op, pre, b, &basis, false, false)?;
             self.iterations += it as u64;
             x
         };
@@ -372,7 +386,9 @@ impl VelocitySolver {
 /// `‖b − 𝒜x‖ ≤ CG_TOLERANCE ‖b‖`. Each column starts from the Galerkin
 /// solution in the span of its columns of `basis` (the last solutions:
 /// velocities change smoothly from step to step) and, with
-/// `try_preconditioned` or an empty basis, of `P⁻¹b`.
+/// `try_preconditioned` or an empty basis, of `P⁻¹b`; `exact` applies `P`
+/// by its own factors rather than the rounded ones (see
+/// [`Preconditioner::apply`]).
 /// Returns the solution and the iterations.
 fn pcg_lanes<const W: usize>(
     op: &StiffOperator<'_>,
@@ -380,6 +396,7 @@ fn pcg_lanes<const W: usize>(
     b: &[Lanes<W>],
     basis: &[&[Lanes<W>]],
     try_preconditioned: bool,
+    exact: bool,
 ) -> Result<(Vec<Lanes<W>>, usize), LabError> {
     let mut scratch = Vec::new();
     let scratch = &mut scratch;
@@ -391,7 +408,7 @@ fn pcg_lanes<const W: usize>(
     let mut basis: Vec<&[Lanes<W>]> = basis.iter().copied().filter(|v| v.len() == n).collect();
     let preconditioned = (try_preconditioned || basis.is_empty()).then(|| {
         let mut x = b.to_vec();
-        pre.apply(&mut x, scratch);
+        pre.apply(&mut x, scratch, exact);
         x
     });
     basis.extend(preconditioned.as_deref());
@@ -401,7 +418,7 @@ fn pcg_lanes<const W: usize>(
         return Ok((x, 0));
     }
     let mut z = r.clone();
-    pre.apply(&mut z, scratch);
+    pre.apply(&mut z, scratch, exact);
     let mut p = z.clone();
     let mut rz = block_dots(&r, &z);
     let mut ap = vec![[0.0; W]; n];
@@ -436,7 +453,7 @@ fn pcg_lanes<const W: usize>(
         if converged(rn) {
             return Ok((x, it));
         }
-        pre.apply(&mut z, scratch);
+        pre.apply(&mut z, scratch, exact);
         let rz_new = block_dots(&r, &z);
         let beta: Lanes<W> = std::array::from_fn(|c| if rz[c] > 0.0 { rz_new[c] / rz[c] } else { 0.0 });
         rz = rz_new;
@@ -866,6 +883,18 @@ mod tests {
                 assert_eq!(s.iterations, 0, "P = 𝒜 needs no iteration (c1 {c1}, c2 {c2})");
             } else {
                 assert!(s.iterations <= 6 * 20, "{} iterations", s.iterations);
+            }
+            // A second solve keeps the preconditioner and applies it with
+            // the rounded factors: still the tolerance of 𝒜 in double precision.
+            let b2: Vec<f64> = b.iter().enumerate().map(|(i, v)| v * (1.0 + 0.3 * (i as f64 * 0.7).sin())).collect();
+            let (v2, _) = solve_columns(&mut s, &op, &b2, &mn).unwrap();
+            assert_eq!(s.factorizations, if c2 == 0.0 || !exact { 1 } else { 2 }, "kept");
+            for c in 0..3 {
+                let mut y = vec![0.0; n];
+                op.apply(&v2[c * n..(c + 1) * n], &mut y);
+                let r: f64 = y.iter().zip(&b2[c * n..]).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+                let bn: f64 = b2[c * n..(c + 1) * n].iter().map(|x| x * x).sum::<f64>().sqrt();
+                assert!(r <= 2.0 * CG_TOLERANCE * bn, "second solve, c1 {c1} c2 {c2}: residual {r:e}");
             }
         }
     }

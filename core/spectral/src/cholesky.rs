@@ -726,26 +726,25 @@ impl Cholesky {
     pub fn solve_lanes<const W: usize>(&self, x: &mut [[f64; W]], scratch: &mut Vec<[f64; W]>) {
         let n = self.pattern.n;
         assert_eq!(x.len(), n, "solve_lanes: x must hold n rows");
-        let Some(how) = self.substitution() else {
-            // Not reached (the analysis forces simplicial): the generic path.
-            let mut b = vec![0.0; n * W];
-            for (i, xi) in x.iter().enumerate() {
-                for c in 0..W {
-                    b[i + c * n] = xi[c];
-                }
+        self.view().solve_lanes(x, scratch);
+    }
+
+    /// `solve_lanes` through [`Cholesky::solve_many`] (column-major), for a
+    /// factor without its own interleaved substitution.
+    fn solve_lanes_generic<const W: usize>(&self, x: &mut [[f64; W]]) {
+        let n = self.pattern.n;
+        let mut b = vec![0.0; n * W];
+        for (i, xi) in x.iter().enumerate() {
+            for c in 0..W {
+                b[i + c * n] = xi[c];
             }
-            self.solve_many(&mut b, W);
-            for (i, xi) in x.iter_mut().enumerate() {
-                for c in 0..W {
-                    xi[c] = b[i + c * n];
-                }
+        }
+        self.solve_many(&mut b, W);
+        for (i, xi) in x.iter_mut().enumerate() {
+            for c in 0..W {
+                xi[c] = b[i + c * n];
             }
-            return;
-        };
-        let fwd = self.pattern.symbolic.perm().map(|p| p.arrays().0);
-        gather(fwd, x, scratch);
-        self.substitute(how, &mut scratch[..]);
-        scatter(fwd, scratch, x);
+        }
     }
 
     /// `x ← B⁻¹ D A⁻¹ x` on interleaved columns, with `A` this factor, `B`
@@ -763,48 +762,98 @@ impl Cholesky {
         x: &mut [[f64; W]],
         scratch: &mut Vec<[f64; W]>,
     ) {
-        let n = self.pattern.n;
-        assert!(x.len() == n && scale.len() == n && then.n() == n, "solve_lanes_then: sizes differ from n");
-        let shared = match (self.substitution(), then.substitution()) {
-            (Some(first), Some(second)) if Arc::ptr_eq(&self.pattern.symbolic, &then.pattern.symbolic) => {
-                Some((first, second))
-            }
-            _ => None,
-        };
-        let Some((first, second)) = shared else {
-            self.solve_lanes(x, scratch);
-            for (v, m) in x.iter_mut().zip(scale) {
-                for c in v.iter_mut() {
-                    *c *= m;
-                }
-            }
-            then.solve_lanes(x, scratch);
-            return;
-        };
-        let fwd = self.pattern.symbolic.perm().map(|p| p.arrays().0);
-        gather(fwd, x, scratch);
-        self.substitute(first, &mut scratch[..]);
-        match fwd {
-            Some(f) => {
-                for (v, &r) in scratch.iter_mut().zip(f) {
-                    let m = scale[r as usize];
-                    for c in v.iter_mut() {
-                        *c *= m;
-                    }
-                }
-            }
-            None => {
-                for (v, m) in scratch.iter_mut().zip(scale) {
-                    for c in v.iter_mut() {
-                        *c *= m;
-                    }
-                }
-            }
-        }
-        then.substitute(second, &mut scratch[..]);
-        scatter(fwd, scratch, x);
+        self.view().solve_lanes_then(then.view(), scale, x, scratch);
     }
 
+    /// The values this factor's interleaved solves read.
+    fn view(&self) -> FactorView<'_, f64> {
+        FactorView { pattern: &self.pattern, values: &self.values, inv_diag: &self.inv_diag }
+    }
+
+    /// This factor with its values rounded to single precision, for the
+    /// interleaved solves of a preconditioner (see [`RoundedCholesky`]).
+    pub fn rounded(&self) -> RoundedCholesky {
+        RoundedCholesky {
+            pattern: self.pattern.clone(),
+            values: self.values.iter().map(|&v| v as f32).collect(),
+            inv_diag: self.inv_diag.clone(),
+        }
+    }
+}
+
+/// A [`Cholesky`] factor `L` with its entries below the diagonal rounded to
+/// single precision (`L̃`, within 6·10⁻⁸ relative of `L` entry by entry;
+/// the diagonal is kept in double precision), for the interleaved solves of
+/// a preconditioner ([`Cholesky::rounded`]). Its solves read about half the
+/// bytes of `L`'s, which is what they spend their time on; the arithmetic
+/// is in double precision and `L̃L̃ᵀ` is exactly symmetric positive
+/// definite: the solves are those of a matrix within about 10⁻⁷ relative
+/// of the factored one, deterministic as [`Cholesky::solve_lanes`].
+#[derive(Debug)]
+pub struct RoundedCholesky {
+    pattern: Pattern,
+    values: Vec<f32>,
+    inv_diag: Vec<f64>,
+}
+
+impl RoundedCholesky {
+    /// Dimension `n` of the factored matrix.
+    pub fn n(&self) -> usize {
+        self.pattern.n
+    }
+
+    /// [`Cholesky::solve_lanes`] with the rounded factor.
+    ///
+    /// # Panics
+    /// If `x.len() != n`.
+    pub fn solve_lanes<const W: usize>(&self, x: &mut [[f64; W]], scratch: &mut Vec<[f64; W]>) {
+        assert_eq!(x.len(), self.pattern.n, "solve_lanes: x must hold n rows");
+        self.view().solve_lanes(x, scratch);
+    }
+
+    /// [`Cholesky::solve_lanes_then`] with the rounded factors.
+    ///
+    /// # Panics
+    /// If `x.len()`, `scale.len()` or `then.n()` is not `n`.
+    pub fn solve_lanes_then<const W: usize>(
+        &self,
+        then: &RoundedCholesky,
+        scale: &[f64],
+        x: &mut [[f64; W]],
+        scratch: &mut Vec<[f64; W]>,
+    ) {
+        self.view().solve_lanes_then(then.view(), scale, x, scratch);
+    }
+
+    fn view(&self) -> FactorView<'_, f32> {
+        FactorView { pattern: &self.pattern, values: &self.values, inv_diag: &self.inv_diag }
+    }
+}
+
+/// `x[i] *= scale[i]` on interleaved columns.
+fn scale_rows<const W: usize>(x: &mut [[f64; W]], scale: &[f64]) {
+    for (v, m) in x.iter_mut().zip(scale) {
+        for c in v.iter_mut() {
+            *c *= m;
+        }
+    }
+}
+
+/// A factor entry: double, or single precision widened on reading.
+trait Entry: Copy + Into<f64> + Send + Sync {}
+impl Entry for f64 {}
+impl Entry for f32 {}
+
+/// What the interleaved solves of a factor read: its analysis, its values
+/// (of type `V`) and, for a supernodal factor, `1 / L_jj` by column.
+#[derive(Clone, Copy)]
+struct FactorView<'a, V> {
+    pattern: &'a Pattern,
+    values: &'a [V],
+    inv_diag: &'a [f64],
+}
+
+impl<V: Entry> FactorView<'_, V> {
     /// How this factor substitutes in its own ordering: supernodal
     /// blocks, or simplicial columns; `None` for an unforced supernodal
     /// analysis, which is never built.
@@ -816,16 +865,80 @@ impl Cholesky {
         }
     }
 
+    /// The forward permutation of the factor's ordering.
+    fn fwd(&self) -> Option<&[u32]> {
+        self.pattern.symbolic.perm().map(|p| p.arrays().0)
+    }
+
     /// Forward and backward substitution of `y`, given in the factor's
-    /// ordering, as `how` (from [`Cholesky::substitution`]) says.
+    /// ordering, as `how` (from [`FactorView::substitution`]) says.
     fn substitute<const W: usize>(&self, how: Substitution<'_>, y: &mut [[f64; W]]) {
-        let lv = &self.values;
+        let lv = self.values;
         match how {
-            Substitution::Supernodal(sup) => substitute_supernodal(sup, lv, &self.inv_diag, y),
+            Substitution::Supernodal(sup) => substitute_supernodal(sup, lv, self.inv_diag, y),
             Substitution::Simplicial(cp, ri) => {
                 faer::traits::pulp::Arch::new().dispatch(LanesSolve { cp, ri, lv, y })
             }
         }
+    }
+
+    /// The factor in double precision, for the generic solves of a factor
+    /// without its own interleaved substitution (not built by this crate:
+    /// its analyses are simplicial or cut two-way).
+    fn widened(&self) -> Cholesky {
+        let values = self.values.iter().map(|&v| v.into()).collect();
+        Cholesky { pattern: self.pattern.clone(), values, inv_diag: self.inv_diag.to_vec() }
+    }
+
+    /// `x ← A⁻¹ x` (sizes checked by the caller).
+    fn solve_lanes<const W: usize>(&self, x: &mut [[f64; W]], scratch: &mut Vec<[f64; W]>) {
+        let Some(how) = self.substitution() else {
+            return self.widened().solve_lanes_generic(x);
+        };
+        let fwd = self.fwd();
+        gather(fwd, x, scratch);
+        self.substitute(how, &mut scratch[..]);
+        scatter(fwd, scratch, x);
+    }
+
+    /// `x ← B⁻¹ D A⁻¹ x` with `A` this factor and `B` = `then`, in the
+    /// shared ordering when they share one (panics when a size is not `n`).
+    fn solve_lanes_then<const W: usize>(
+        &self,
+        then: FactorView<'_, V>,
+        scale: &[f64],
+        x: &mut [[f64; W]],
+        scratch: &mut Vec<[f64; W]>,
+    ) {
+        let n = self.pattern.n;
+        assert!(x.len() == n && scale.len() == n && then.pattern.n == n, "solve_lanes_then: sizes differ from n");
+        let shared = match (self.substitution(), then.substitution()) {
+            (Some(first), Some(second)) if Arc::ptr_eq(&self.pattern.symbolic, &then.pattern.symbolic) => {
+                Some((first, second))
+            }
+            _ => None,
+        };
+        let Some((first, second)) = shared else {
+            self.solve_lanes(x, scratch);
+            scale_rows(x, scale);
+            return then.solve_lanes(x, scratch);
+        };
+        let fwd = self.fwd();
+        gather(fwd, x, scratch);
+        self.substitute(first, &mut scratch[..]);
+        match fwd {
+            Some(f) => {
+                for (v, &r) in scratch.iter_mut().zip(f) {
+                    let m = scale[r as usize];
+                    for c in v.iter_mut() {
+                        *c *= m;
+                    }
+                }
+            }
+            None => scale_rows(&mut scratch[..], scale),
+        }
+        then.substitute(second, &mut scratch[..]);
+        scatter(fwd, scratch, x);
     }
 }
 
@@ -862,19 +975,19 @@ fn scatter<const W: usize>(fwd: Option<&[u32]>, scratch: &[[f64; W]], x: &mut [[
 /// `W` interleaved columns, with the simplicial factor `L` given by its
 /// column pointers, row indices and values (diagonal first in each column).
 #[inline(always)]
-fn substitute_lanes<const W: usize>(cp: &[u32], ri: &[u32], lv: &[f64], y: &mut [[f64; W]]) {
+fn substitute_lanes<const W: usize, V: Entry>(cp: &[u32], ri: &[u32], lv: &[V], y: &mut [[f64; W]]) {
     let n = y.len();
     for j in 0..n {
         let p0 = cp[j] as usize;
         let p1 = cp[j + 1] as usize;
-        let d = lv[p0];
+        let d: f64 = lv[p0].into();
         let mut yj = y[j];
         for v in &mut yj {
             *v /= d;
         }
         y[j] = yj;
         for p in p0 + 1..p1 {
-            let l = lv[p];
+            let l: f64 = lv[p].into();
             let yi = &mut y[ri[p] as usize];
             for c in 0..W {
                 yi[c] -= l * yj[c];
@@ -884,10 +997,10 @@ fn substitute_lanes<const W: usize>(cp: &[u32], ri: &[u32], lv: &[f64], y: &mut 
     for j in (0..n).rev() {
         let p0 = cp[j] as usize;
         let p1 = cp[j + 1] as usize;
-        let d = lv[p0];
+        let d: f64 = lv[p0].into();
         let mut acc = [0.0f64; W];
         for p in p0 + 1..p1 {
-            let l = lv[p];
+            let l: f64 = lv[p].into();
             let yi = &y[ri[p] as usize];
             for c in 0..W {
                 acc[c] += l * yi[c];
@@ -905,7 +1018,7 @@ fn substitute_lanes<const W: usize>(cp: &[u32], ri: &[u32], lv: &[f64], y: &mut 
 /// two groups on two threads (their contributions to the top rows are
 /// summed afterwards in a fixed order, so the result does not depend on
 /// the threads' timing), the top on one.
-fn substitute_supernodal<const W: usize>(sup: &Supernodal, lv: &[f64], inv_diag: &[f64], y: &mut [[f64; W]]) {
+fn substitute_supernodal<const W: usize, V: Entry>(sup: &Supernodal, lv: &[V], inv_diag: &[f64], y: &mut [[f64; W]]) {
     let n = y.len();
     let (ea, eb) = (sup.split.a, sup.split.a + sup.split.b);
     let nt = n - eb;
@@ -914,13 +1027,13 @@ fn substitute_supernodal<const W: usize>(sup: &Supernodal, lv: &[f64], inv_diag:
     let (ya, rest) = y.split_at_mut(ea);
     let (yb, yt) = rest.split_at_mut(sup.split.b);
     let arch = faer::traits::pulp::Arch::new();
-    fn group<'a, const W: usize>(
-        (sup, lv, inv_diag): (&'a Supernodal, &'a [f64], &'a [f64]),
+    fn group<'a, const W: usize, V>(
+        (sup, lv, inv_diag): (&'a Supernodal, &'a [V], &'a [f64]),
         pieces: &'a [Piece],
         lo: usize,
         eb: usize,
         y: &'a mut [[f64; W]],
-    ) -> Pieces<'a, W> {
+    ) -> Pieces<'a, W, V> {
         Pieces { pieces, below: &sup.below, lv, inv_diag, lo, eb, y, max_off: sup.max_off }
     }
     let f = (sup, lv, inv_diag);
@@ -945,10 +1058,10 @@ fn substitute_supernodal<const W: usize>(sup: &Supernodal, lv: &[f64], inv_diag:
 
 /// Pieces of a supernodal factor whose rows `r < eb` are held in `y` (at
 /// `r − lo`).
-struct Pieces<'a, const W: usize> {
+struct Pieces<'a, const W: usize, V> {
     pieces: &'a [Piece],
     below: &'a [u32],
-    lv: &'a [f64],
+    lv: &'a [V],
     /// `1 / L_jj` by column.
     inv_diag: &'a [f64],
     lo: usize,
@@ -966,30 +1079,30 @@ fn fma<const W: usize>(a: f64, x: &[f64; W], acc: [f64; W]) -> [f64; W] {
 
 /// `Σ_i c[i] g[i]` on interleaved columns, with four partial sums.
 #[inline(always)]
-fn dot_lanes<const W: usize>(c: &[f64], g: &[[f64; W]]) -> [f64; W] {
+fn dot_lanes<const W: usize, V: Entry>(c: &[V], g: &[[f64; W]]) -> [f64; W] {
     let (mut s0, mut s1, mut s2, mut s3) = ([0.0f64; W], [0.0f64; W], [0.0f64; W], [0.0f64; W]);
     let (c4, g4) = (c.chunks_exact(4), g.chunks_exact(4));
     let (cr, gr) = (c4.remainder(), g4.remainder());
     for (cc, gg) in c4.zip(g4) {
-        s0 = fma(cc[0], &gg[0], s0);
-        s1 = fma(cc[1], &gg[1], s1);
-        s2 = fma(cc[2], &gg[2], s2);
-        s3 = fma(cc[3], &gg[3], s3);
+        s0 = fma(cc[0].into(), &gg[0], s0);
+        s1 = fma(cc[1].into(), &gg[1], s1);
+        s2 = fma(cc[2].into(), &gg[2], s2);
+        s3 = fma(cc[3].into(), &gg[3], s3);
     }
     for (&l, gi) in cr.iter().zip(gr) {
-        s0 = fma(l, gi, s0);
+        s0 = fma(l.into(), gi, s0);
     }
     std::array::from_fn(|k| (s0[k] + s1[k]) + (s2[k] + s3[k]))
 }
 
 /// Forward substitution of a group's pieces; returns the sums
 /// `Σ L_rj y_j` for the `nt` top rows `r ≥ eb`.
-struct PiecesForward<'a, const W: usize> {
-    p: Pieces<'a, W>,
+struct PiecesForward<'a, const W: usize, V> {
+    p: Pieces<'a, W, V>,
     nt: usize,
 }
 
-impl<const W: usize> faer::traits::pulp::WithSimd for PiecesForward<'_, W> {
+impl<const W: usize, V: Entry> faer::traits::pulp::WithSimd for PiecesForward<'_, W, V> {
     type Output = Vec<[f64; W]>;
 
     #[inline(always)]
@@ -1008,7 +1121,7 @@ impl<const W: usize> faer::traits::pulp::WithSimd for PiecesForward<'_, W> {
                 *yj = yj.map(|v| v * inv);
                 let yj = *yj;
                 for (yr, &l) in y[j + 1 - lo..p.j1 - lo].iter_mut().zip(&c[j + 1 - p.s0..p.j1 - p.s0]) {
-                    *yr = fma(-l, &yj, *yr);
+                    *yr = fma(-l.into(), &yj, *yr);
                 }
             }
             // The rows beyond: t = (block of the piece's values) · y_piece,
@@ -1023,6 +1136,7 @@ impl<const W: usize> faer::traits::pulp::WithSimd for PiecesForward<'_, W> {
             let first = col(j);
             let y0 = y[j - lo];
             for (ti, &l) in t.iter_mut().zip(&first[o..]) {
+                let l: f64 = l.into();
                 *ti = y0.map(|v| l * v);
             }
             j += 1;
@@ -1030,14 +1144,14 @@ impl<const W: usize> faer::traits::pulp::WithSimd for PiecesForward<'_, W> {
                 let (c0, c1, c2, c3) = (&col(j)[o..], &col(j + 1)[o..], &col(j + 2)[o..], &col(j + 3)[o..]);
                 let (y0, y1, y2, y3) = (&y[j - lo], &y[j + 1 - lo], &y[j + 2 - lo], &y[j + 3 - lo]);
                 for ((((ti, &l0), &l1), &l2), &l3) in t.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
-                    *ti = fma(l3, y3, fma(l2, y2, fma(l1, y1, fma(l0, y0, *ti))));
+                    *ti = fma(l3.into(), y3, fma(l2.into(), y2, fma(l1.into(), y1, fma(l0.into(), y0, *ti))));
                 }
                 j += 4;
             }
             for j in j..p.j1 {
                 let yj = &y[j - lo];
                 for (ti, &l) in t.iter_mut().zip(&col(j)[o..]) {
-                    *ti = fma(l, yj, *ti);
+                    *ti = fma(l.into(), yj, *ti);
                 }
             }
             let (own, top) = t.split_at(p.local);
@@ -1057,12 +1171,12 @@ impl<const W: usize> faer::traits::pulp::WithSimd for PiecesForward<'_, W> {
 
 /// Backward substitution of a group's pieces, reading the solved top rows
 /// `r ≥ eb` from `top`.
-struct PiecesBackward<'a, const W: usize> {
-    p: Pieces<'a, W>,
+struct PiecesBackward<'a, const W: usize, V> {
+    p: Pieces<'a, W, V>,
     top: &'a [[f64; W]],
 }
 
-impl<const W: usize> faer::traits::pulp::WithSimd for PiecesBackward<'_, W> {
+impl<const W: usize, V: Entry> faer::traits::pulp::WithSimd for PiecesBackward<'_, W, V> {
     type Output = ();
 
     #[inline(always)]
@@ -1094,10 +1208,10 @@ impl<const W: usize> faer::traits::pulp::WithSimd for PiecesBackward<'_, W> {
                 let (c0, c1, c2, c3) = (&col(j)[o..], &col(j + 1)[o..], &col(j + 2)[o..], &col(j + 3)[o..]);
                 let (mut a0, mut a1, mut a2, mut a3) = ([0.0f64; W], [0.0f64; W], [0.0f64; W], [0.0f64; W]);
                 for ((((gi, &l0), &l1), &l2), &l3) in g.iter().zip(c0).zip(c1).zip(c2).zip(c3) {
-                    a0 = fma(l0, gi, a0);
-                    a1 = fma(l1, gi, a1);
-                    a2 = fma(l2, gi, a2);
-                    a3 = fma(l3, gi, a3);
+                    a0 = fma(l0.into(), gi, a0);
+                    a1 = fma(l1.into(), gi, a1);
+                    a2 = fma(l2.into(), gi, a2);
+                    a3 = fma(l3.into(), gi, a3);
                 }
                 beyond[j - p.j0..j - p.j0 + 4].copy_from_slice(&[a0, a1, a2, a3]);
                 j += 4;
@@ -1120,19 +1234,19 @@ impl<const W: usize> faer::traits::pulp::WithSimd for PiecesBackward<'_, W> {
 
 /// [`substitute_lanes`] under the best SIMD instruction set of the machine
 /// (runtime dispatch), for [`Cholesky::solve_lanes`].
-struct LanesSolve<'a, const W: usize> {
+struct LanesSolve<'a, const W: usize, V> {
     cp: &'a [u32],
     ri: &'a [u32],
-    lv: &'a [f64],
+    lv: &'a [V],
     y: &'a mut [[f64; W]],
 }
 
-impl<const W: usize> faer::traits::pulp::WithSimd for LanesSolve<'_, W> {
+impl<const W: usize, V: Entry> faer::traits::pulp::WithSimd for LanesSolve<'_, W, V> {
     type Output = ();
 
     #[inline(always)]
     fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) {
-        substitute_lanes::<W>(self.cp, self.ri, self.lv, self.y);
+        substitute_lanes::<W, V>(self.cp, self.ri, self.lv, self.y);
     }
 }
 
@@ -1177,7 +1291,7 @@ impl faer::traits::pulp::WithSimd for BlockSolve<'_> {
                     xi[c] = b[r + (g0 + c) * n] * s;
                 }
             }
-            substitute_lanes::<W>(cp, ri, lv, x);
+            substitute_lanes::<W, f64>(cp, ri, lv, x);
             for (i, xi) in x.iter().enumerate() {
                 let r = fwd[i];
                 let s = scale[r];
@@ -1451,6 +1565,51 @@ mod tests {
         // Refactoring keeps the ordering; small factors are not split.
         assert!(split.refactor(&a).unwrap().is_two_way());
         assert!(!Cholesky::factor_two_way(&spd_matrix()).unwrap().is_two_way());
+    }
+
+    #[test]
+    fn rounded_factor_solves_are_the_rounded_matrix_solves() {
+        // A two-way supernodal factor (icosphere 4) and a simplicial one
+        // (icosphere 1, too small to split).
+        let big = {
+            let mesh = icosphere(4, 1.0);
+            mass_plus_stiffness(&cotan_laplacian(&mesh), &vertex_areas(&mesh), 1.0, -0.01)
+        };
+        for a in [big, spd_matrix()] {
+            let n = a.n_rows();
+            let exact = Cholesky::factor_two_way(&a).unwrap();
+            let then = exact.refactor(&mass_plus_stiffness(&a, &vec![0.0; n], 0.0, 2.0)).unwrap();
+            let (r, rt) = (exact.rounded(), then.rounded());
+            assert_eq!(r.n(), n);
+            // Widened back to double precision, the rounded factor solves
+            // bit for bit as a factor of those values.
+            let widened = r.view().widened();
+            assert!(r.values.iter().zip(&exact.values).all(|(&f, &d)| (f64::from(f) - d).abs() <= 6e-8 * d.abs()));
+            let scale: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * (i as f64).sin()).collect();
+            let b: Vec<[f64; 4]> = (0..n).map(|i| std::array::from_fn(|c| ((i * (c + 2)) as f64 * 0.29).cos())).collect();
+            let solve_on = |threads: usize, f: &(dyn Fn(&mut Vec<[f64; 4]>) + Sync)| {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let mut x = b.clone();
+                pool.install(|| f(&mut x));
+                x
+            };
+            let one = solve_on(1, &|x| r.solve_lanes(x, &mut Vec::new()));
+            assert_eq!(one, solve_on(2, &|x| r.solve_lanes(x, &mut Vec::new())), "independent of the threads");
+            assert_eq!(one, solve_on(1, &|x| widened.solve_lanes(x, &mut Vec::new())), "the rounded factor's solve");
+            let pair = solve_on(2, &|x| r.solve_lanes_then(&rt, &scale, x, &mut Vec::new()));
+            let mut composed = b.clone();
+            widened.solve_lanes(&mut composed, &mut Vec::new());
+            scale_rows(&mut composed, &scale);
+            rt.view().widened().solve_lanes(&mut composed, &mut Vec::new());
+            let top = composed.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(pair.iter().flatten().zip(composed.iter().flatten()).all(|(p, q)| (p - q).abs() <= 1e-12 * top));
+            // And close to the exact factor's solve: a nearby matrix.
+            let mut x = b.clone();
+            exact.solve_lanes(&mut x, &mut Vec::new());
+            let top = x.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            let err = one.iter().flatten().zip(x.iter().flatten()).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+            assert!(err > 0.0 && err <= 1e-5 * top, "rounding error {err} of {top}");
+        }
     }
 
     #[test]

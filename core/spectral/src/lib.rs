@@ -31,7 +31,7 @@ mod cholesky;
 mod dissection;
 mod eigen;
 
-pub use cholesky::{Cholesky, mass_plus_stiffness};
+pub use cholesky::{Cholesky, RoundedCholesky, mass_plus_stiffness};
 pub use eigen::{EigenOptions, Eigenpairs, count_below, eigenpairs, eigenpairs_of};
 
 /// Everything that can go wrong in this crate.
