@@ -183,10 +183,11 @@ struct Preconditioner {
     sa: Cholesky,
     /// `None` when `S_b = S_a`.
     sb: Option<Cholesky>,
-    /// The factors rounded to single precision (see the module doc), which
-    /// the solves of a kept preconditioner read.
-    ra: RoundedCholesky,
-    rb: Option<RoundedCholesky>,
+    /// `S_a`'s and (when it differs) `S_b`'s factors rounded to single
+    /// precision (see the module doc), which the solves of a kept
+    /// preconditioner read; `None` when a factor is beyond the range of
+    /// `f32`, and then the exact ones are read.
+    rounded: Option<(RoundedCholesky, Option<RoundedCholesky>)>,
     mass: Vec<f64>,
     /// The coefficients it was built for.
     c1: f64,
@@ -209,7 +210,7 @@ impl Preconditioner {
         if beta == 0.0 {
             let s = mass_plus_stiffness(op.w, op.mass, op.xi, -alpha);
             let sa = factor(reuse, &s)?;
-            return Ok(Self { ra: sa.rounded(), sa, sb: None, rb: None, mass: Vec::new(), c1: op.c1, c2: op.c2 });
+            return Ok(Self { rounded: rounded(&sa, None), sa, sb: None, mass: Vec::new(), c1: op.c1, c2: op.c2 });
         }
         let disc = alpha * alpha - 4.0 * op.xi * beta;
         let (a, b) = if disc >= 0.0 {
@@ -232,21 +233,31 @@ impl Preconditioner {
             let sb = factor(Some(&sa), &mass_plus_stiffness(op.w, op.mass, sxi, -b))?;
             (sa, Some(sb))
         };
-        let (ra, rb) = (sa.rounded(), sb.as_ref().map(Cholesky::rounded));
-        Ok(Self { sa, sb, ra, rb, mass: op.mass.to_vec(), c1: op.c1, c2: op.c2 })
+        Ok(Self { rounded: rounded(&sa, sb.as_ref()), sa, sb, mass: op.mass.to_vec(), c1: op.c1, c2: op.c2 })
     }
 
     /// `z ← P⁻¹ z` on interleaved columns; with `exact`, by the factors
     /// themselves (the first solve after factoring, where `P` may be `𝒜`
     /// and `P⁻¹b` the solution), otherwise by the rounded ones (a kept
-    /// preconditioner, only close to the current `𝒜` anyway).
+    /// preconditioner, only close to the current `𝒜` anyway) when there
+    /// are rounded ones.
     fn apply<const W: usize>(&self, z: &mut [Lanes<W>], scratch: &mut Vec<Lanes<W>>, exact: bool) {
-        match (exact, self.mass.is_empty()) {
-            (true, true) => self.sa.solve_lanes(z, scratch),
-            (true, false) => self.sa.solve_lanes_then(self.sb.as_ref().unwrap_or(&self.sa), &self.mass, z, scratch),
-            (false, true) => self.ra.solve_lanes(z, scratch),
-            (false, false) => self.ra.solve_lanes_then(self.rb.as_ref().unwrap_or(&self.ra), &self.mass, z, scratch),
+        match (self.rounded.as_ref().filter(|_| !exact), self.mass.is_empty()) {
+            (None, true) => self.sa.solve_lanes(z, scratch),
+            (None, false) => self.sa.solve_lanes_then(self.sb.as_ref().unwrap_or(&self.sa), &self.mass, z, scratch),
+            (Some((ra, _)), true) => ra.solve_lanes(z, scratch),
+            (Some((ra, rb)), false) => ra.solve_lanes_then(rb.as_ref().unwrap_or(ra), &self.mass, z, scratch),
         }
+    }
+}
+
+/// The rounded factors of a preconditioner, when both are within the range
+/// of `f32`.
+fn rounded(sa: &Cholesky, sb: Option<&Cholesky>) -> Option<(RoundedCholesky, Option<RoundedCholesky>)> {
+    let ra = sa.rounded()?;
+    match sb {
+        Some(sb) => Some((ra, Some(sb.rounded()?))),
+        None => Some((ra, None)),
     }
 }
 
@@ -857,6 +868,39 @@ mod tests {
         assert_eq!(screened_cg(&w, &mass[1..], -0.05, &b, &mut vec![0.0; n], 1e-12, 200), None);
     }
 
+    /// Asserts `‖b − 𝒜v‖ ≤ 2·CG_TOLERANCE ‖b‖` for the three columns of
+    /// `v` and `b` (`n × 3`, column-major).
+    fn assert_solved(op: &StiffOperator<'_>, v: &[f64], b: &[f64], what: &str) {
+        let n = op.mass.len();
+        for c in 0..3 {
+            let mut y = vec![0.0; n];
+            op.apply(&v[c * n..(c + 1) * n], &mut y);
+            let r: f64 = y.iter().zip(&b[c * n..]).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+            let bn: f64 = b[c * n..(c + 1) * n].iter().map(|x| x * x).sum::<f64>().sqrt();
+            assert!(r <= 2.0 * CG_TOLERANCE * bn, "{what}: column {c} residual {r:e} of {bn:e}");
+        }
+    }
+
+    #[test]
+    fn factors_beyond_single_precision_are_applied_exactly() {
+        // ξ = 10¹⁶⁰: factor entries near 10⁷⁹, beyond f32 (no rounded
+        // factors); the kept preconditioner then reads the exact ones.
+        let m = icosphere(2, 1.0);
+        let (w, mass) = laplacian_and_mass(&m);
+        let n = mass.len();
+        let xi = 1e160;
+        let op = StiffOperator { w: &w, mass: &mass, xi, c1: 0.0, c2: 1e-4 * xi };
+        let mut s = VelocitySolver::default();
+        let mn: Vec<f64> = (0..3 * n).map(|i| mass[i % n]).collect();
+        for k in 0..2 {
+            let b: Vec<f64> = (0..3 * n).map(|i| mass[i % n] * ((i + k) as f64 * 0.1).cos()).collect();
+            let (v, _) = solve_columns(&mut s, &op, &b, &mn).unwrap();
+            assert!(s.pre.as_ref().is_some_and(|p| p.rounded.is_none()));
+            assert_solved(&op, &v, &b, &format!("solve {k}"));
+        }
+        assert_eq!(s.factorizations, 1, "one preconditioner (a = b), kept");
+    }
+
     #[test]
     fn solves_to_the_tolerance_in_both_preconditioner_regimes() {
         let m = icosphere(3, 1.0);
@@ -869,12 +913,9 @@ mod tests {
             let op = StiffOperator { w: &w, mass: &mass, xi: 1.0, c1, c2 };
             let mut s = VelocitySolver::default();
             let (v, vp) = solve_columns(&mut s, &op, &b, &mn).unwrap();
+            assert_solved(&op, &v, &b, &format!("c1 {c1} c2 {c2}"));
             for c in 0..3 {
                 let mut y = vec![0.0; n];
-                op.apply(&v[c * n..(c + 1) * n], &mut y);
-                let r: f64 = y.iter().zip(&b[c * n..]).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
-                let bn: f64 = b[c * n..(c + 1) * n].iter().map(|x| x * x).sum::<f64>().sqrt();
-                assert!(r <= 2.0 * CG_TOLERANCE * bn, "c1 {c1} c2 {c2}: residual {r:e}");
                 op.apply(&vp[c * n..(c + 1) * n], &mut y);
                 let r: f64 = y.iter().zip(&mn[c * n..]).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
                 assert!(r <= 1e-8, "pressure response residual {r:e}");
@@ -889,13 +930,7 @@ mod tests {
             let b2: Vec<f64> = b.iter().enumerate().map(|(i, v)| v * (1.0 + 0.3 * (i as f64 * 0.7).sin())).collect();
             let (v2, _) = solve_columns(&mut s, &op, &b2, &mn).unwrap();
             assert_eq!(s.factorizations, if c2 == 0.0 || !exact { 1 } else { 2 }, "kept");
-            for c in 0..3 {
-                let mut y = vec![0.0; n];
-                op.apply(&v2[c * n..(c + 1) * n], &mut y);
-                let r: f64 = y.iter().zip(&b2[c * n..]).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
-                let bn: f64 = b2[c * n..(c + 1) * n].iter().map(|x| x * x).sum::<f64>().sqrt();
-                assert!(r <= 2.0 * CG_TOLERANCE * bn, "second solve, c1 {c1} c2 {c2}: residual {r:e}");
-            }
+            assert_solved(&op, &v2, &b2, &format!("second solve, c1 {c1} c2 {c2}"));
         }
     }
 }

@@ -771,19 +771,22 @@ impl Cholesky {
     }
 
     /// This factor with its values rounded to single precision, for the
-    /// interleaved solves of a preconditioner (see [`RoundedCholesky`]).
-    pub fn rounded(&self) -> RoundedCholesky {
-        RoundedCholesky {
+    /// interleaved solves of a preconditioner (see [`RoundedCholesky`]);
+    /// `None` when an entry is beyond the range of `f32` (it would round to
+    /// an infinity).
+    pub fn rounded(&self) -> Option<RoundedCholesky> {
+        let values: Vec<f32> = self.values.iter().map(|&v| v as f32).collect();
+        values.iter().all(|v| v.is_finite()).then(|| RoundedCholesky {
             pattern: self.pattern.clone(),
-            values: self.values.iter().map(|&v| v as f32).collect(),
+            values,
             inv_diag: self.inv_diag.clone(),
-        }
+        })
     }
 }
 
-/// A [`Cholesky`] factor `L` with its entries below the diagonal rounded to
-/// single precision (`L̃`, within 6·10⁻⁸ relative of `L` entry by entry;
-/// the diagonal is kept in double precision), for the interleaved solves of
+/// A [`Cholesky`] factor `L` with its entries rounded to single precision
+/// (`L̃`, within 6·10⁻⁸ relative of `L` entry by entry; a supernodal
+/// factor keeps its diagonal in double precision), for the interleaved solves of
 /// a preconditioner ([`Cholesky::rounded`]). Its solves read about half the
 /// bytes of `L`'s, which is what they spend their time on; the arithmetic
 /// is in double precision and `L̃L̃ᵀ` is exactly symmetric positive
@@ -1579,7 +1582,7 @@ mod tests {
             let n = a.n_rows();
             let exact = Cholesky::factor_two_way(&a).unwrap();
             let then = exact.refactor(&mass_plus_stiffness(&a, &vec![0.0; n], 0.0, 2.0)).unwrap();
-            let (r, rt) = (exact.rounded(), then.rounded());
+            let (r, rt) = (exact.rounded().unwrap(), then.rounded().unwrap());
             assert_eq!(r.n(), n);
             // Widened back to double precision, the rounded factor solves
             // bit for bit as a factor of those values.
@@ -1610,6 +1613,9 @@ mod tests {
             let err = one.iter().flatten().zip(x.iter().flatten()).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
             assert!(err > 0.0 && err <= 1e-5 * top, "rounding error {err} of {top}");
         }
+        // Entries beyond f32's range have no rounded factor.
+        let huge = mass_plus_stiffness(&spd_matrix(), &vec![0.0; spd_matrix().n_rows()], 0.0, 1e80);
+        assert!(Cholesky::factor_two_way(&huge).unwrap().rounded().is_none());
     }
 
     #[test]
