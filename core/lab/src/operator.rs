@@ -180,9 +180,13 @@ fn for_blocks<const W: usize, F: Fn(usize, &mut [Lanes<W>]) + Sync>(out: &mut [L
 /// The product preconditioner `P = S_a M⁻¹ S_b` (see the module doc).
 #[derive(Debug)]
 struct Preconditioner {
+    /// `S_a`'s factor (its symbolic analysis is reused by the next ones).
     sa: Cholesky,
-    /// `None` when `S_b = S_a`.
+    /// `S_b`'s factor; `None` when `S_b = S_a`, and dropped after the first
+    /// solve when there are rounded factors ([`Preconditioner::release_exact`]).
     sb: Option<Cholesky>,
+    /// Whether the exact factors were released (the solves read the rounded ones).
+    released: bool,
     /// `S_a`'s and (when it differs) `S_b`'s factors rounded to single
     /// precision (see the module doc), which the solves of a kept
     /// preconditioner read; `None` when a factor is beyond the range of
@@ -202,15 +206,16 @@ impl Preconditioner {
         self.sa.n() == op.mass.len() && close(self.c1, op.c1) && close(self.c2, op.c2)
     }
 
-    fn new(op: &StiffOperator<'_>, previous: Option<&Preconditioner>) -> Result<Self, LabError> {
+    /// Factors the preconditioner of `op`, on the symbolic analysis of
+    /// `reuse` (the previous `S_a`'s factor) when the pattern is the same.
+    fn new(op: &StiffOperator<'_>, reuse: Option<&Cholesky>) -> Result<Self, LabError> {
         let alpha = -op.c1;
         let beta = op.c2;
         let sxi = op.xi.sqrt();
-        let reuse = previous.map(|p| &p.sa);
         if beta == 0.0 {
             let s = mass_plus_stiffness(op.w, op.mass, op.xi, -alpha);
             let sa = factor(reuse, &s)?;
-            return Ok(Self { rounded: rounded(&sa, None), sa, sb: None, mass: Vec::new(), c1: op.c1, c2: op.c2 });
+            return Ok(Self { rounded: rounded(&sa, None), sa, sb: None, released: false, mass: Vec::new(), c1: op.c1, c2: op.c2 });
         }
         let disc = alpha * alpha - 4.0 * op.xi * beta;
         let (a, b) = if disc >= 0.0 {
@@ -233,7 +238,7 @@ impl Preconditioner {
             let sb = factor(Some(&sa), &mass_plus_stiffness(op.w, op.mass, sxi, -b))?;
             (sa, Some(sb))
         };
-        Ok(Self { rounded: rounded(&sa, sb.as_ref()), sa, sb, mass: op.mass.to_vec(), c1: op.c1, c2: op.c2 })
+        Ok(Self { rounded: rounded(&sa, sb.as_ref()), sa, sb, released: false, mass: op.mass.to_vec(), c1: op.c1, c2: op.c2 })
     }
 
     /// `z ← P⁻¹ z` on interleaved columns; with `exact`, by the factors
@@ -242,11 +247,25 @@ impl Preconditioner {
     /// preconditioner, only close to the current `𝒜` anyway) when there
     /// are rounded ones.
     fn apply<const W: usize>(&self, z: &mut [Lanes<W>], scratch: &mut Vec<Lanes<W>>, exact: bool) {
+        let exact = exact && !self.released;
         match (self.rounded.as_ref().filter(|_| !exact), self.mass.is_empty()) {
             (None, true) => self.sa.solve_lanes(z, scratch),
             (None, false) => self.sa.solve_lanes_then(self.sb.as_ref().unwrap_or(&self.sa), &self.mass, z, scratch),
             (Some((ra, _)), true) => ra.solve_lanes(z, scratch),
             (Some((ra, rb)), false) => ra.solve_lanes_then(rb.as_ref().unwrap_or(ra), &self.mass, z, scratch),
+        }
+    }
+}
+
+impl Preconditioner {
+    /// After the first solve, the solves read the rounded factors: `S_b`'s
+    /// exact factor is dropped (`S_a`'s stays, for its symbolic analysis),
+    /// so that a kept preconditioner holds no more than two factors' worth
+    /// of double-precision values.
+    fn release_exact(&mut self) {
+        if self.rounded.is_some() {
+            self.sb = None;
+            self.released = true;
         }
     }
 }
@@ -350,8 +369,11 @@ impl VelocitySolver {
             None => true,
         };
         if fresh {
-            let old = self.pre.take();
-            let p = Preconditioner::new(op, old.as_ref().filter(|p| p.sa.n() == n))?;
+            // Only the old `S_a` factor is kept while the new ones are
+            // computed (for its symbolic analysis).
+            let reuse = self.pre.take().map(|p| p.sa).filter(|sa| sa.n() == n);
+            let p = Preconditioner::new(op, reuse.as_ref())?;
+            drop(reuse);
             self.factorizations += if p.sb.is_some() { 2 } else { 1 };
             self.refreshes += 1;
             self.pre = Some(p);
@@ -386,6 +408,9 @@ impl VelocitySolver {
             self.iterations += it as u64;
             x
         };
+        if fresh && let Some(p) = self.pre.as_mut() {
+            p.release_exact();
+        }
         self.previous.insert(0, velocity);
         self.previous.truncate(VELOCITY_HISTORY);
         Ok((&self.previous[0], &self.pressure_response))
@@ -925,6 +950,8 @@ mod tests {
             } else {
                 assert!(s.iterations <= 6 * 20, "{} iterations", s.iterations);
             }
+            // After the first solve only the rounded factors (and S_a's) are kept.
+            assert!(s.pre.as_ref().is_some_and(|p| p.released && p.sb.is_none()), "exact factors released");
             // A second solve keeps the preconditioner and applies it with
             // the rounded factors: still the tolerance of 𝒜 in double precision.
             let b2: Vec<f64> = b.iter().enumerate().map(|(i, v)| v * (1.0 + 0.3 * (i as f64 * 0.7).sin())).collect();
