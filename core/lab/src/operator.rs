@@ -241,23 +241,19 @@ impl Preconditioner {
         Ok(Self { rounded: rounded(&sa, sb.as_ref()), sa, sb, released: false, mass: op.mass.to_vec(), c1: op.c1, c2: op.c2 })
     }
 
-    /// `z ← P⁻¹ z` on interleaved columns; with `exact`, by the factors
-    /// themselves (the first solve after factoring, where `P` may be `𝒜`
-    /// and `P⁻¹b` the solution), otherwise by the rounded ones (a kept
-    /// preconditioner, only close to the current `𝒜` anyway) when there
-    /// are rounded ones.
-    fn apply<const W: usize>(&self, z: &mut [Lanes<W>], scratch: &mut Vec<Lanes<W>>, exact: bool) {
-        let exact = exact && !self.released;
-        match (self.rounded.as_ref().filter(|_| !exact), self.mass.is_empty()) {
+    /// `z ← P⁻¹ z` on interleaved columns: by the factors themselves until
+    /// [`Preconditioner::release_exact`] (the first solve after factoring,
+    /// where `P` may be `𝒜` and `P⁻¹b` the solution), then by the rounded
+    /// ones (a kept preconditioner, only close to the current `𝒜` anyway).
+    fn apply<const W: usize>(&self, z: &mut [Lanes<W>], scratch: &mut Vec<Lanes<W>>) {
+        match (self.rounded.as_ref().filter(|_| self.released), self.mass.is_empty()) {
             (None, true) => self.sa.solve_lanes(z, scratch),
             (None, false) => self.sa.solve_lanes_then(self.sb.as_ref().unwrap_or(&self.sa), &self.mass, z, scratch),
             (Some((ra, _)), true) => ra.solve_lanes(z, scratch),
             (Some((ra, rb)), false) => ra.solve_lanes_then(rb.as_ref().unwrap_or(ra), &self.mass, z, scratch),
         }
     }
-}
 
-impl Preconditioner {
     /// After the first solve, the solves read the rounded factors: `S_b`'s
     /// exact factor is dropped (`S_a`'s stays, for its symbolic analysis),
     /// so that a kept preconditioner holds no more than two factors' worth
@@ -398,13 +394,13 @@ impl VelocitySolver {
             };
             let joined: Vec<Vec<Lanes<8>>> = guesses.iter().map(|g| join(g)).collect();
             let basis: Vec<&[Lanes<8>]> = joined.iter().map(Vec::as_slice).collect();
-            let (x, it) = pcg_lanes(op, pre, &rhs, &basis, true, fresh)?;
+            let (x, it) = pcg_lanes(op, pre, &rhs, &basis, true)?;
             self.iterations += it as u64;
             self.pressure_response = x.iter().map(|l| [l[4], l[5], l[6], 0.0]).collect();
             x.iter().map(|l| [l[0], l[1], l[2], 0.0]).collect::<Vec<Lanes<4>>>()
         } else {
             let basis: Vec<&[Lanes<4>]> = guesses.iter().map(|g| g.as_slice()).collect();
-            let (x, it) = pcg_lanes(op, pre, b, &basis, false, false)?;
+            let (x, it) = pcg_lanes(op, pre, b, &basis, false)?;
             self.iterations += it as u64;
             x
         };
@@ -422,9 +418,7 @@ impl VelocitySolver {
 /// `‖b − 𝒜x‖ ≤ CG_TOLERANCE ‖b‖`. Each column starts from the Galerkin
 /// solution in the span of its columns of `basis` (the last solutions:
 /// velocities change smoothly from step to step) and, with
-/// `try_preconditioned` or an empty basis, of `P⁻¹b`; `exact` applies `P`
-/// by its own factors rather than the rounded ones (see
-/// [`Preconditioner::apply`]).
+/// `try_preconditioned` or an empty basis, of `P⁻¹b`.
 /// Returns the solution and the iterations.
 fn pcg_lanes<const W: usize>(
     op: &StiffOperator<'_>,
@@ -432,7 +426,6 @@ fn pcg_lanes<const W: usize>(
     b: &[Lanes<W>],
     basis: &[&[Lanes<W>]],
     try_preconditioned: bool,
-    exact: bool,
 ) -> Result<(Vec<Lanes<W>>, usize), LabError> {
     let mut scratch = Vec::new();
     let scratch = &mut scratch;
@@ -444,7 +437,7 @@ fn pcg_lanes<const W: usize>(
     let mut basis: Vec<&[Lanes<W>]> = basis.iter().copied().filter(|v| v.len() == n).collect();
     let preconditioned = (try_preconditioned || basis.is_empty()).then(|| {
         let mut x = b.to_vec();
-        pre.apply(&mut x, scratch, exact);
+        pre.apply(&mut x, scratch);
         x
     });
     basis.extend(preconditioned.as_deref());
@@ -454,7 +447,7 @@ fn pcg_lanes<const W: usize>(
         return Ok((x, 0));
     }
     let mut z = r.clone();
-    pre.apply(&mut z, scratch, exact);
+    pre.apply(&mut z, scratch);
     let mut p = z.clone();
     let mut rz = block_dots(&r, &z);
     let mut ap = vec![[0.0; W]; n];
@@ -489,7 +482,7 @@ fn pcg_lanes<const W: usize>(
         if converged(rn) {
             return Ok((x, it));
         }
-        pre.apply(&mut z, scratch, exact);
+        pre.apply(&mut z, scratch);
         let rz_new = block_dots(&r, &z);
         let beta: Lanes<W> = std::array::from_fn(|c| if rz[c] > 0.0 { rz_new[c] / rz[c] } else { 0.0 });
         rz = rz_new;

@@ -945,7 +945,7 @@ impl<V: Entry> FactorView<'_, V> {
     }
 }
 
-/// A factor's own substitution (see [`Cholesky::substitution`]).
+/// A factor's own substitution (see [`FactorView::substitution`]).
 #[derive(Clone, Copy)]
 enum Substitution<'a> {
     Supernodal(&'a Supernodal),
