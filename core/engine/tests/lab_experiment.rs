@@ -98,3 +98,29 @@ fn a_bad_setup_fails_before_writing() {
     assert!(e.to_string().contains("cortical_contraction"), "{e}");
     assert_eq!(std::fs::read_dir(out.path()).expect("dir").count(), 0, "nothing written");
 }
+
+/// The example's real camel frame (prepared: repaired, remeshed to 2,562
+/// vertices, `R_eq = 1`), held by a passive shell with exact curvature
+/// memory, is force-free at t = 0 and stays at rest for one time unit: the
+/// time step stays at `dt_max` and no vertex moves faster than 10⁻², with
+/// the volume held. (With the discrete `K` used unclamped in the normal
+/// force, a mode at the ear tips, where `K ≫ H²`, grows from rounding
+/// to speeds of 10⁴ by t ≈ 0.24.)
+#[test]
+fn the_prepared_camel_shell_stays_at_rest_for_one_time_unit() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/lab");
+    let text = std::fs::read_to_string(dir.join("camel_shell.yaml")).expect("example");
+    assert!(text.contains("total_time: 1.0"), "the example's total_time changed");
+    let cfg = ExperimentConfig::from_yaml_str(&text, &dir, "camel_shell.yaml").expect("config");
+    let out = tempfile::tempdir().expect("tmp");
+    let o = run_experiment(&cfg, Some(out.path()), &CollectingSink::default(), &CancelToken::new()).expect("run");
+    assert!(o.failure.is_none(), "{:?}", o.failure);
+    assert!((o.time - 1.0).abs() < 1e-9 && o.steps == 100, "t {} after {} steps", o.time, o.steps);
+    let (cols, rows) = dynmesh_trajectory::read_metrics(&o.exp_dir.join("metrics.csv")).expect("metrics");
+    let col = |name: &str| cols.iter().position(|c| c == name).expect(name);
+    let (v, vol) = (col("Max_Velocity"), col("Volume_ratio"));
+    for r in &rows {
+        assert!(r[v] < 1e-2, "max speed {} at t = {}", r[v], r[0]);
+        assert!((r[vol] - 1.0).abs() < 1e-3, "volume ratio {}", r[vol]);
+    }
+}

@@ -93,7 +93,15 @@ pub fn forces(p: &ConstitutiveParams, conn: &Connectivity, g: &Geometry, m: &Mat
         let mut normal = vec![0.0; n];
         for i in 0..n {
             let h = g.mean_curvature[i];
-            let k = g.gaussian_curvature[i];
+            // `H² − K = ¼(k₁ − k₂)² ≥ 0` on a smooth surface, but the angle
+            // defect and the cotangent mean curvature are separate
+            // estimates, and at sharp, under-resolved vertices the discrete
+            // `K` exceeds `H²` by far (10⁴ against 3·10³ at a camel's ear
+            // tip), which makes the linearised normal force anti-dissipative
+            // there: `K` is taken as at most `H²` in both of its terms (as in
+            // the principal curvatures of Meyer et al. 2003), which keeps a
+            // shell whose `C0` is its own `2H` exactly force-free.
+            let k = g.gaussian_curvature[i].min(h * h);
             let dev = h * h - k;
             normal[i] = lap[i] + 4.0 * ke[i] * h * dev + 2.0 * b[i] * k - 2.0 * s[i] * h
                 - 4.0 * p.zeta_prime * phi[i] * h * h
