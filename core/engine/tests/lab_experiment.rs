@@ -108,10 +108,9 @@ fn a_bad_setup_fails_before_writing() {
 /// to speeds of 10⁴ by t ≈ 0.24.)
 #[test]
 fn the_prepared_camel_shell_stays_at_rest_for_one_time_unit() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/lab");
-    let text = std::fs::read_to_string(dir.join("camel_shell.yaml")).expect("example");
-    assert!(text.contains("total_time: 1.0"), "the example's total_time changed");
-    let cfg = ExperimentConfig::from_yaml_str(&text, &dir, "camel_shell.yaml").expect("config");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/lab/camel_shell.yaml");
+    let cfg = ExperimentConfig::from_file(&path).expect("example");
+    assert_eq!(cfg.total_time, 1.0, "the example's total_time changed");
     let out = tempfile::tempdir().expect("tmp");
     let o = run_experiment(&cfg, Some(out.path()), &CollectingSink::default(), &CancelToken::new()).expect("run");
     assert!(o.failure.is_none(), "{:?}", o.failure);

@@ -185,12 +185,11 @@ struct Preconditioner {
     /// `S_b`'s factor; `None` when `S_b = S_a`, and dropped after the first
     /// solve when there are rounded factors ([`Preconditioner::release_exact`]).
     sb: Option<Cholesky>,
-    /// Whether the exact factors were released (the solves read the rounded ones).
-    released: bool,
     /// `S_a`'s and (when it differs) `S_b`'s factors rounded to single
-    /// precision (see the module doc), which the solves of a kept
-    /// preconditioner read; `None` when a factor is beyond the range of
-    /// `f32`, and then the exact ones are read.
+    /// precision (see the module doc), made after the first solve
+    /// ([`Preconditioner::release_exact`]), which the solves of a kept
+    /// preconditioner then read; `None` before, or when a factor is beyond
+    /// the range of `f32`, and then the exact ones are read.
     rounded: Option<(RoundedCholesky, Option<RoundedCholesky>)>,
     mass: Vec<f64>,
     /// The coefficients it was built for.
@@ -215,7 +214,7 @@ impl Preconditioner {
         if beta == 0.0 {
             let s = mass_plus_stiffness(op.w, op.mass, op.xi, -alpha);
             let sa = factor(reuse, &s)?;
-            return Ok(Self { rounded: rounded(&sa, None), sa, sb: None, released: false, mass: Vec::new(), c1: op.c1, c2: op.c2 });
+            return Ok(Self { sa, sb: None, rounded: None, mass: Vec::new(), c1: op.c1, c2: op.c2 });
         }
         let disc = alpha * alpha - 4.0 * op.xi * beta;
         let (a, b) = if disc >= 0.0 {
@@ -238,7 +237,7 @@ impl Preconditioner {
             let sb = factor(Some(&sa), &mass_plus_stiffness(op.w, op.mass, sxi, -b))?;
             (sa, Some(sb))
         };
-        Ok(Self { rounded: rounded(&sa, sb.as_ref()), sa, sb, released: false, mass: op.mass.to_vec(), c1: op.c1, c2: op.c2 })
+        Ok(Self { sa, sb, rounded: None, mass: op.mass.to_vec(), c1: op.c1, c2: op.c2 })
     }
 
     /// `z ← P⁻¹ z` on interleaved columns: by the factors themselves until
@@ -246,7 +245,7 @@ impl Preconditioner {
     /// where `P` may be `𝒜` and `P⁻¹b` the solution), then by the rounded
     /// ones (a kept preconditioner, only close to the current `𝒜` anyway).
     fn apply<const W: usize>(&self, z: &mut [Lanes<W>], scratch: &mut Vec<Lanes<W>>) {
-        match (self.rounded.as_ref().filter(|_| self.released), self.mass.is_empty()) {
+        match (self.rounded.as_ref(), self.mass.is_empty()) {
             (None, true) => self.sa.solve_lanes(z, scratch),
             (None, false) => self.sa.solve_lanes_then(self.sb.as_ref().unwrap_or(&self.sa), &self.mass, z, scratch),
             (Some((ra, _)), true) => ra.solve_lanes(z, scratch),
@@ -254,14 +253,17 @@ impl Preconditioner {
         }
     }
 
-    /// After the first solve, the solves read the rounded factors: `S_b`'s
-    /// exact factor is dropped (`S_a`'s stays, for its symbolic analysis),
-    /// so that a kept preconditioner holds no more than two factors' worth
-    /// of double-precision values.
+    /// After the first solve, the factors are rounded and the solves read
+    /// the rounded ones: `S_b`'s exact factor is dropped (`S_a`'s stays, for
+    /// its symbolic analysis), so that a kept preconditioner holds no more
+    /// than two factors' worth of double-precision values. When a factor is
+    /// beyond the range of `f32` nothing changes.
     fn release_exact(&mut self) {
-        if self.rounded.is_some() {
-            self.sb = None;
-            self.released = true;
+        if self.rounded.is_none() {
+            self.rounded = rounded(&self.sa, self.sb.as_ref());
+            if self.rounded.is_some() {
+                self.sb = None;
+            }
         }
     }
 }
@@ -944,7 +946,7 @@ mod tests {
                 assert!(s.iterations <= 6 * 20, "{} iterations", s.iterations);
             }
             // After the first solve only the rounded factors (and S_a's) are kept.
-            assert!(s.pre.as_ref().is_some_and(|p| p.released && p.sb.is_none()), "exact factors released");
+            assert!(s.pre.as_ref().is_some_and(|p| p.rounded.is_some() && p.sb.is_none()), "exact factors released");
             // A second solve keeps the preconditioner and applies it with
             // the rounded factors: still the tolerance of 𝒜 in double precision.
             let b2: Vec<f64> = b.iter().enumerate().map(|(i, v)| v * (1.0 + 0.3 * (i as f64 * 0.7).sin())).collect();
