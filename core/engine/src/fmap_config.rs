@@ -10,7 +10,8 @@ use serde_norway::Value;
 
 use dynmesh_landmarks::{LandmarkParams, LandmarkSpec, MatchMode, Nested};
 use dynmesh_maps::{
-    DescriptorSpec, EXTRINSIC_DEFAULT_WEIGHT, Family, FitWeights, ICP_MAX_ITERATIONS, Refine,
+    DescriptorSpec, EXTRINSIC_DEFAULT_WEIGHT, EXTRINSIC_POLISH_ITERATIONS, Family, FitWeights,
+    ICP_MAX_ITERATIONS, Refine,
 };
 
 use crate::config::{ConfigError, Cx, describe};
@@ -86,6 +87,10 @@ pub struct FunctionalMapParams {
     /// in the nearest-neighbour searches of the refinement
     /// (`dynmesh_maps::refine_extrinsic`); 0 refines on the spectral rows alone.
     pub extrinsic_weight: f64,
+    /// `extrinsic_polish` (default 5, a dynmesh key): with `extrinsic` and a
+    /// positive `extrinsic_weight`, the most rounds of the deformation polish
+    /// after the refinement (`dynmesh_maps::ExtrinsicTerm::polish`); 0 = none.
+    pub extrinsic_polish: usize,
     /// `fit_params` (pyFM's defaults; the orientation term is on only with `symmetry_mode: orientation`).
     pub fit: FitWeights,
     /// `refine` (default `'auto'`).
@@ -120,6 +125,7 @@ impl Default for FunctionalMapParams {
             k_smooth: 30,
             xyz_weight: 0.3,
             extrinsic_weight: EXTRINSIC_DEFAULT_WEIGHT,
+            extrinsic_polish: EXTRINSIC_POLISH_ITERATIONS,
             fit: FitWeights::default(),
             refine: Refine::Auto,
             dt: 1.0,
@@ -176,6 +182,7 @@ const FM_PARAMS_KEYS: &[&str] = &[
     "verbose",
     "xyz_weight",
     "extrinsic_weight",
+    "extrinsic_polish",
 ];
 const LANDMARK_KEYS: &[&str] = &[
     "n_landmarks",
@@ -344,6 +351,7 @@ impl Cx {
             "verbose" => p.verbose = self.bool(val, f)?,
             "xyz_weight" => p.xyz_weight = self.unit_fraction(val, f)?,
             "extrinsic_weight" => p.extrinsic_weight = self.non_negative(val, f)?,
+            "extrinsic_polish" => p.extrinsic_polish = self.non_negative_int(val, f)?,
             _ => {}
         }
         Ok(())
@@ -686,10 +694,11 @@ mod tests {
               search_rel_radius: 0.05, weight: 0.5, descriptor: HKS}\n\
              \x20 descr_params: {nu: 2.5, min_l: 0.01, max_l: 1.0, k_smooth: 20, xyz_weight: 0.2}\n\
              \x20 fit_params: {w_descr: 1.0, w_lap: 0.01, w_dcomm: 0.5, w_orient: 2}\n  refine: (10, 5)\n  dt: 0.5\n  verbose: True\n\
-             \x20 extrinsic_weight: 2.5\n",
+             \x20 extrinsic_weight: 2.5\n  extrinsic_polish: 0\n",
         )
         .unwrap();
         assert_eq!(p.extrinsic_weight, 2.5);
+        assert_eq!(p.extrinsic_polish, 0);
         assert_eq!((p.k1, p.k2), (20, 30));
         assert!(p.symmetry.landmarks && p.symmetry.orientation && p.symmetry.extrinsic);
         assert_eq!((p.n_descr, p.subsample_step, p.k_smooth), (50, 4, 20));
@@ -722,6 +731,9 @@ mod tests {
         assert_eq!((q.k1, q.k2), (15, 15));
         assert_eq!(q.extrinsic_weight, EXTRINSIC_DEFAULT_WEIGHT);
         assert!(parse("extrinsic_weight: -1\n").is_err());
+        assert_eq!(q.extrinsic_polish, EXTRINSIC_POLISH_ITERATIONS);
+        assert!(parse("extrinsic_polish: -1\n").is_err());
+        assert!(parse("extrinsic_polish: 2.5\n").is_err());
     }
 
     #[test]

@@ -422,22 +422,13 @@ impl<'a> FunctionalMapStage<'a> {
             Ok(s) => s,
             Err(e) => return (0..n).map(|_| Err(e.clone())).collect(),
         };
-        let k_wanted = self
-            .params
-            .k_eigenvalues
-            .max(required_eigenpairs(
-                &self.refine_choice(),
-                self.params.k1,
-                self.params.k2,
-            ))
-            .max(self.params.k_smooth);
         let frames = (0..n)
             .into_par_iter()
             .map(|i| {
                 if self.cancel.is_cancelled() {
                     return Err("cancelled".to_string());
                 }
-                let r = self.frame(i, &spec, k_wanted);
+                let r = self.frame(i, &spec);
                 if let Err(e) = &r {
                     self.log(LogLevel::Error, e.clone());
                 }
@@ -458,11 +449,19 @@ impl<'a> FunctionalMapStage<'a> {
         frames
     }
 
-    fn frame(&self, i: usize, spec: &DescriptorSpec, k_wanted: usize) -> Result<FrameData, String> {
+    /// Reads frame `i` and computes its eigenpairs (`k_eigenvalues`,
+    /// extended to what the refinement and `k_smooth` need, at most `n − 1`)
+    /// and descriptors.
+    fn frame(&self, i: usize, spec: &DescriptorSpec) -> Result<FrameData, String> {
         let path = &self.scene.frames[i];
         let mesh = dynmesh_meshio::read_mesh(path).map_err(|e| e.to_string())?;
         let n = mesh.n_vertices();
-        let k = k_wanted.min(n.saturating_sub(1));
+        let p = self.params;
+        let k = p
+            .k_eigenvalues
+            .max(required_eigenpairs(&self.refine_choice(), p.k1, p.k2, n))
+            .max(p.k_smooth)
+            .min(n.saturating_sub(1));
         if k < self.params.k1.max(self.params.k2) {
             return Err(format!(
                 "{}: {n} vertices are too few for k_eigenfunctions ({}, {})",
@@ -593,6 +592,7 @@ impl<'a> FunctionalMapStage<'a> {
                 0.0
             },
             realign: true,
+            polish: self.params.extrinsic_polish,
         };
         let refined = refine_extrinsic(
             &fitted,

@@ -332,6 +332,16 @@ impl Cx {
         }
     }
 
+    pub(crate) fn non_negative_int(&self, v: &Value, f: &str) -> Result<usize, ConfigError> {
+        match v {
+            Value::Number(n) => n
+                .as_u64()
+                .and_then(|x| usize::try_from(x).ok())
+                .ok_or_else(|| self.invalid(f, "a non-negative integer", v)),
+            other => Err(self.invalid(f, "a non-negative integer", other)),
+        }
+    }
+
     pub(crate) fn positive_float(&self, v: &Value, f: &str) -> Result<f64, ConfigError> {
         let x = match v {
             Value::Number(n) => n.as_f64(),

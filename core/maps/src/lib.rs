@@ -55,7 +55,7 @@
 //! let m1 = dynmesh_mesh::shapes::torus(1.0, 0.4, 24, 12);
 //! let m2 = m1.clone();
 //! let (k, schedule) = (10, Refine::ZoomOut { nit: 5, step: 2 });
-//! let n_ev = required_eigenpairs(&schedule, k, k).max(40);
+//! let n_ev = required_eigenpairs(&schedule, k, k, m1.n_vertices()).max(40);
 //! let ep1 = eigenpairs(&m1, n_ev, &EigenOptions::default())?;
 //! let ep2 = eigenpairs(&m2, n_ev, &EigenOptions::default())?;
 //! let spec = DescriptorSpec::parse("0.6*WKS + 0.4*MKS")?;
@@ -121,8 +121,9 @@ pub use operators::{
 pub use p2p::{fm_to_p2p, nearest_neighbors, p2p_to_fm};
 pub use zoomout::{
     AUTO_MAX_ITERATIONS, AUTO_MAX_K, AUTO_VERTICES_PER_EIGENFUNCTION, EXTRINSIC_DEFAULT_WEIGHT,
-    ExtrinsicTerm, ICP_MAX_ITERATIONS, NnSearch, Refine, RefineOptions, RefinedMap, auto_schedule,
-    icp, refine, refine_extrinsic, required_eigenpairs, zoomout, zoomout_extrinsic,
+    EXTRINSIC_POLISH_ITERATIONS, ExtrinsicTerm, ICP_MAX_ITERATIONS, NnSearch, Refine,
+    RefineOptions, RefinedMap, auto_schedule, auto_target, icp, refine, refine_extrinsic,
+    required_eigenpairs, zoomout, zoomout_extrinsic,
 };
 
 /// Everything that can go wrong while computing descriptors, fitting,

@@ -25,7 +25,8 @@
 //! eigenpairs available; growth `g = k* − max(k1, k2)` (none if `g ≤ 0`);
 //! `step = ⌈g / 20⌉`, `nit = ⌊g / step⌋` — at most 20 iterations
 //! (20 → 100: step 4, 20 iterations). [`required_eigenpairs`] reports
-//! `max(100, k1, k2)` for it so that the caller can extend `k_eigenvalues`.
+//! `max(k*, k1, k2)` for a mesh of `n` vertices so that the caller can
+//! extend `k_eigenvalues`.
 //!
 //! # Extrinsic refinement ([`refine_extrinsic`])
 //! For frames of one sequence (aligned in space), every nearest-neighbour
@@ -38,6 +39,21 @@
 //! matches see the positions, which removes the residual sliding of a
 //! purely spectral map along the surface and any left/right flip left by
 //! the fit. `w = 0` is exactly [`refine`].
+//!
+//! # Deformation polish (`ExtrinsicTerm::polish`)
+//! After that schedule, `polish` rounds (default
+//! [`EXTRINSIC_POLISH_ITERATIONS`]) of a smooth non-rigid registration: the
+//! displacement `d_j = x1[p2p(j)] − x2_j` of every vertex of mesh 2 is
+//! low-passed on mesh 2's first `k2` eigenfunctions,
+//! `d̃ = Φ2 Φ2ᵀ M2 d` (so rigid motions and smooth bending pass, the
+//! one-edge jitter of a spectral match does not), and every vertex of mesh 2
+//! is matched to the vertex of mesh 1 nearest to `x2_j + d̃_j` in space,
+//! until the map stops changing. The spectral map places a point to within
+//! a few edges; this puts it on the vertex under it. `C` is then the
+//! projection of the final map. Measured on the camel: at the 153
+//! hand-picked correspondences the error falls from 0.024 to 0.015·√area
+//! (about one edge, the picking's own uncertainty), and on every known-truth
+//! case of `core/engine/benches/fmap_accuracy.rs` it falls too (README).
 //!
 //! # ICP
 //! At fixed size: `p2p_21` of `C` (exact), `C' = Φ2ᵀ M2 Φ1[p2p_21]`, and
@@ -149,13 +165,17 @@ pub struct RefinedMap {
     pub iterations: usize,
 }
 
+/// Target size of the `'auto'` schedule for meshes whose smaller vertex
+/// count is `n_min`, before the cap by the eigenpairs available.
+pub fn auto_target(n_min: usize) -> usize {
+    AUTO_MAX_K.min(n_min / AUTO_VERTICES_PER_EIGENFUNCTION)
+}
+
 /// The ZoomOut `(nit, step)` of the `'auto'` rule (module doc) for a map of
 /// size `k2 × k1`, `available` eigenpairs (the smaller count of the two
 /// meshes) and `n_min` vertices (the smaller mesh). `(0, 1)` means no growth.
 pub fn auto_schedule(k1: usize, k2: usize, available: usize, n_min: usize) -> (usize, usize) {
-    let target = AUTO_MAX_K
-        .min(n_min / AUTO_VERTICES_PER_EIGENFUNCTION)
-        .min(available);
+    let target = auto_target(n_min).min(available);
     let k = k1.max(k2);
     if target <= k {
         return (0, 1);
@@ -165,15 +185,16 @@ pub fn auto_schedule(k1: usize, k2: usize, available: usize, n_min: usize) -> (u
     (g / step, step)
 }
 
-/// Eigenpairs each mesh needs for a refinement of a `k2 × k1` map:
-/// `max(k1, k2) + nit·step` for ZoomOut, `max(100, k1, k2)` for `'auto'`
-/// (its target is capped at run time by what is available), `max(k1, k2)`
-/// otherwise.
-pub fn required_eigenpairs(refine: &Refine, k1: usize, k2: usize) -> usize {
+/// Eigenpairs a mesh of `n_vertices` vertices needs for a refinement of a
+/// `k2 × k1` map: `max(k1, k2) + nit·step` for ZoomOut,
+/// `max(k1, k2, auto_target(n_vertices))` for `'auto'` (computing that many
+/// on each mesh of a pair covers the target of the smaller one),
+/// `max(k1, k2)` otherwise.
+pub fn required_eigenpairs(refine: &Refine, k1: usize, k2: usize, n_vertices: usize) -> usize {
     let k = k1.max(k2);
     match *refine {
         Refine::None | Refine::Icp { .. } => k,
-        Refine::Auto => k.max(AUTO_MAX_K),
+        Refine::Auto => k.max(auto_target(n_vertices)),
         Refine::ZoomOut { nit, step } => k.saturating_add(nit.saturating_mul(step)),
     }
 }
@@ -560,6 +581,10 @@ pub fn refine(
 /// the map towards the 3-D nearest vertex.
 pub const EXTRINSIC_DEFAULT_WEIGHT: f64 = 1.0;
 
+/// Default rounds of the deformation polish of [`refine_extrinsic`]
+/// (module doc); the camel pairs settle in 3–5.
+pub const EXTRINSIC_POLISH_ITERATIONS: usize = 5;
+
 /// The extrinsic term of [`refine_extrinsic`]: how much the aligned vertex
 /// coordinates weigh in the nearest-neighbour searches of the refinement.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -574,6 +599,10 @@ pub struct ExtrinsicTerm {
     /// before every search (default `true`). Off, the frames are used as
     /// given.
     pub realign: bool,
+    /// Most rounds of the deformation polish after the schedule (module
+    /// doc; default [`EXTRINSIC_POLISH_ITERATIONS`], `0` = none). Not run
+    /// when `weight == 0`.
+    pub polish: usize,
 }
 
 impl Default for ExtrinsicTerm {
@@ -581,8 +610,81 @@ impl Default for ExtrinsicTerm {
         Self {
             weight: EXTRINSIC_DEFAULT_WEIGHT,
             realign: true,
+            polish: EXTRINSIC_POLISH_ITERATIONS,
         }
     }
+}
+
+/// The deformation polish (module doc): at most `rounds` rounds starting
+/// from `p2p_21`, the displacement low-passed on the first `k2`
+/// eigenfunctions of mesh 2. Returns the final map and the rounds run.
+fn polish_extrinsic(
+    mut p2p: Vec<u32>,
+    mesh1: &TriMesh,
+    mesh2: &TriMesh,
+    ep2: &Eigenpairs,
+    k2: usize,
+    rounds: usize,
+) -> Result<(Vec<u32>, usize), MapsError> {
+    let (x1, x2) = (mesh1.vertices(), mesh2.vertices());
+    let n2 = x2.len();
+    check_p2p(&p2p, x1.len(), n2)?;
+    let phi2 = basis_rows(ep2, k2)?;
+    let points: Vec<f64> = x1.iter().flatten().copied().collect();
+    let mut done = 0;
+    for _ in 0..rounds {
+        // coef = Φ2ᵀ M2 d (k2 × 3), summed in vertex order (deterministic).
+        let mut coef = vec![0.0; 3 * k2];
+        for (j, (&i, y)) in p2p.iter().zip(x2).enumerate() {
+            let x = x1[i as usize];
+            let m = ep2.mass[j];
+            let row = &phi2[j * k2..(j + 1) * k2];
+            for t in 0..3 {
+                let w = m * (x[t] - y[t]);
+                for (c, &f) in coef[t * k2..(t + 1) * k2].iter_mut().zip(row) {
+                    *c += w * f;
+                }
+            }
+        }
+        let queries: Vec<f64> = (0..n2)
+            .flat_map(|j| {
+                let row = &phi2[j * k2..(j + 1) * k2];
+                let (coef, y) = (&coef, x2[j]);
+                (0..3).map(move |t| {
+                    let d: f64 = coef[t * k2..(t + 1) * k2]
+                        .iter()
+                        .zip(row)
+                        .map(|(c, f)| c * f)
+                        .sum();
+                    y[t] + d
+                })
+            })
+            .collect();
+        if queries.iter().any(|q| !q.is_finite()) {
+            return Err(MapsError::NonFinite("deformation polish"));
+        }
+        let next = nn_exact(
+            Rows {
+                data: &points,
+                n: x1.len(),
+                dim: 3,
+                stride: 3,
+            },
+            Rows {
+                data: &queries,
+                n: n2,
+                dim: 3,
+                stride: 3,
+            },
+        );
+        done += 1;
+        let same = next == p2p;
+        p2p = next;
+        if same {
+            break;
+        }
+    }
+    Ok((p2p, done))
 }
 
 /// The joint (spectral + aligned coordinates) embedding of both meshes.
@@ -890,7 +992,7 @@ pub fn refine_extrinsic(
     if term.weight == 0.0 {
         return refine(c, mesh1, ep1, ep2, refine_choice, opts);
     }
-    match *refine_choice {
+    let scheduled = match *refine_choice {
         Refine::None => zoomout_extrinsic(c, mesh1, mesh2, ep1, ep2, 0, 1, opts, term),
         Refine::ZoomOut { nit, step } => {
             zoomout_extrinsic(c, mesh1, mesh2, ep1, ep2, nit, step, opts, term)
@@ -900,7 +1002,23 @@ pub fn refine_extrinsic(
             zoomout_extrinsic(c, mesh1, mesh2, ep1, ep2, nit, step, opts, term)
         }
         Refine::Icp { max_iter } => icp_extrinsic(c, mesh1, mesh2, ep1, ep2, max_iter, term),
+    }?;
+    if term.polish == 0 {
+        return Ok(scheduled);
     }
+    let RefinedMap {
+        map,
+        p2p_21,
+        iterations,
+    } = scheduled;
+    let (k1, k2) = (map.k1, map.k2);
+    let (p2p, rounds) = polish_extrinsic(p2p_21, mesh1, mesh2, ep2, k2, term.polish)?;
+    let phi1 = basis_rows(ep1, k1)?;
+    Ok(RefinedMap {
+        map: p2p_to_fm_rows(&p2p, &phi1, k1, k1, ep2, k2),
+        p2p_21: p2p,
+        iterations: iterations + rounds,
+    })
 }
 
 #[cfg(test)]
@@ -916,18 +1034,21 @@ mod tests {
     #[test]
     fn schedules_and_parsing() {
         assert_eq!(auto_schedule(20, 20, 100, 5000), (20, 4));
+        assert_eq!(auto_schedule(20, 20, 200, 5000), (20, 4));
         assert_eq!(auto_schedule(20, 20, 60, 5000), (20, 2));
         assert_eq!(auto_schedule(30, 20, 100, 5000), (17, 4));
         assert_eq!(auto_schedule(20, 20, 100, 642), (0, 1));
         assert_eq!(auto_schedule(10, 10, 100, 1500), (20, 1));
         assert_eq!(
-            required_eigenpairs(&Refine::ZoomOut { nit: 8, step: 10 }, 20, 15),
+            required_eigenpairs(&Refine::ZoomOut { nit: 8, step: 10 }, 20, 15, 5000),
             100
         );
-        assert_eq!(required_eigenpairs(&Refine::Auto, 20, 20), 100);
-        assert_eq!(required_eigenpairs(&Refine::Auto, 120, 20), 120);
+        assert_eq!(required_eigenpairs(&Refine::Auto, 20, 20, 5000), 100);
+        assert_eq!(required_eigenpairs(&Refine::Auto, 20, 20, 1500), 30);
+        assert_eq!(required_eigenpairs(&Refine::Auto, 20, 20, 642), 20);
+        assert_eq!(required_eigenpairs(&Refine::Auto, 120, 20, 5000), 120);
         assert_eq!(
-            required_eigenpairs(&Refine::Icp { max_iter: 5 }, 20, 30),
+            required_eigenpairs(&Refine::Icp { max_iter: 5 }, 20, 30, 5000),
             30
         );
         assert_eq!("auto".parse::<Refine>().unwrap(), Refine::Auto);
@@ -1063,49 +1184,54 @@ mod tests {
             weight: 0.0,
             ..Default::default()
         };
-        let plain = refine_extrinsic(&c, &m1, &m2, &ep1, &ep2, &zo, &opts, &off).unwrap();
+        let run = |m2: &TriMesh, term: &ExtrinsicTerm| {
+            refine_extrinsic(&c, &m1, m2, &ep1, &ep2, &zo, &opts, term)
+        };
+        let plain = run(&m2, &off).unwrap();
         assert_eq!(plain.p2p_21, warm.p2p_21);
-        let ext =
-            refine_extrinsic(&c, &m1, &m2, &ep1, &ep2, &zo, &opts, &ExtrinsicTerm::default())
-                .unwrap();
+        let ext = run(&m2, &ExtrinsicTerm::default()).unwrap();
         let e_ext = mean_error(&m1, &ext.p2p_21, &perm);
         assert!(e_ext < 0.7 * e_warm, "extrinsic {e_ext}, zoomout {e_warm}");
+        // The deformation polish puts the matches on the vertices under
+        // them: without it the error is larger; its C is the projection of
+        // its point-to-point map.
+        let unpolished = ExtrinsicTerm {
+            polish: 0,
+            ..Default::default()
+        };
+        let raw = run(&m2, &unpolished).unwrap();
+        let e_raw = mean_error(&m1, &raw.p2p_21, &perm);
+        assert!(e_ext < 0.8 * e_raw, "polished {e_ext}, unpolished {e_raw}");
+        assert!(
+            ext.iterations > raw.iterations
+                && ext.iterations <= raw.iterations + EXTRINSIC_POLISH_ITERATIONS
+        );
+        let phi1 = basis_rows(&ep1, ext.map.k1).unwrap();
+        assert_eq!(
+            ext.map,
+            p2p_to_fm_rows(&ext.p2p_21, &phi1, ext.map.k1, ext.map.k1, &ep2, ext.map.k2)
+        );
         let (ca, sa) = (0.5f64.cos(), 0.5f64.sin());
         let moved: Vec<[f64; 3]> = m2
             .vertices()
             .iter()
-            .map(|p| [ca * p[0] - sa * p[1] + 0.3, sa * p[0] + ca * p[1] - 0.1, p[2] + 0.2])
+            .map(|p| {
+                [
+                    ca * p[0] - sa * p[1] + 0.3,
+                    sa * p[0] + ca * p[1] - 0.1,
+                    p[2] + 0.2,
+                ]
+            })
             .collect();
         let m2_moved = m2.with_vertices(moved).unwrap();
-        let ext_moved = refine_extrinsic(
-            &c,
-            &m1,
-            &m2_moved,
-            &ep1,
-            &ep2,
-            &zo,
-            &opts,
-            &ExtrinsicTerm::default(),
-        )
-        .unwrap();
+        let ext_moved = run(&m2_moved, &ExtrinsicTerm::default()).unwrap();
         let e_moved = mean_error(&m1, &ext_moved.p2p_21, &perm);
         assert!(e_moved < e_warm, "moved: extrinsic {e_moved}, zoomout {e_warm}");
-        assert!(
-            refine_extrinsic(
-                &c,
-                &m1,
-                &m2,
-                &ep1,
-                &ep2,
-                &zo,
-                &opts,
-                &ExtrinsicTerm {
-                    weight: f64::NAN,
-                    realign: true
-                }
-            )
-            .is_err()
-        );
+        let nan = ExtrinsicTerm {
+            weight: f64::NAN,
+            ..Default::default()
+        };
+        assert!(run(&m2, &nan).is_err());
         // The ground-truth map is a fixed point of ZoomOut's projection, up to the basis truncation.
         let truth: Vec<u32> = perm.iter().map(|&i| i as u32).collect();
         let ct = p2p_to_fm(&truth, &ep1, 40, &ep2, 40).unwrap();
