@@ -41,9 +41,15 @@
 //!   closest point on frame 0 (triangle + barycentric coordinates);
 //! - `remeshed+deformed`: the same, deformed by the field of `deformed`
 //!   (the truth does not move);
-//! - `camel t→t+1`: consecutive frames, truth unknown; the PROXY truth is
-//!   the 3-D nearest vertex of frame t (so the Euclidean baseline scores 0
-//!   by definition); it says how far a map is from "small motion".
+//! - `camel t→t+1`: consecutive frames, whose true correspondences are not
+//!   in the repository. Two partial truths: the PROXY truth is the 3-D
+//!   nearest vertex of frame t (so the Euclidean baseline scores 0 by
+//!   definition; it says how far a map is from "small motion"), and the
+//!   HAND-PICKED truth is the 17 vertex pairs per pair of the Python
+//!   tool's `examples/landmarks/landmark_int64.npy` (picked by a person on
+//!   hooves, knees, head, ears, hump and belly; only those 17 target
+//!   vertices are scored, and the picking itself is uncertain by about an
+//!   edge, 0.016·√area). No configuration uses that file.
 //!
 //! Metrics: `mean` = mean geodesic error / √area(mesh 1), `>0.1` = share of
 //! the vertices of mesh 2 whose error exceeds 0.1·√area. Geodesics are
@@ -53,15 +59,17 @@
 //! minimum over its corners `c` of `d(pred, c) + |c − x|`.
 #![allow(clippy::unwrap_used, clippy::too_many_arguments)]
 
-use dynmesh_landmarks::{DescriptorRows, EdgeGraph, LandmarkParams, Pair, append_with_energy};
-use dynmesh_maps::{
-    DescriptorParams, DescriptorSpec, EXTRINSIC_DEFAULT_WEIGHT, ExtrinsicTerm, Family,
-    FitProblem, FitWeights, MapSide, Orientation, Refine, RefineOptions, compute_descriptors,
-    nearest_neighbors, refine, refine_extrinsic, required_eigenpairs, spectral_filters,
+use dynmesh_landmarks::{
+    DescriptorRows, EdgeGraph, LandmarkParams, Pair, PrecomputedLandmarks, append_with_energy,
 };
 use dynmesh_maps::fixtures::{
     camel, deformed_with_scale, diagonal, mirror_symmetric_surface, permutation, permuted,
     symmetric_deformation,
+};
+use dynmesh_maps::{
+    DescriptorParams, DescriptorSpec, EXTRINSIC_DEFAULT_WEIGHT, ExtrinsicTerm, Family, FitProblem,
+    FitWeights, MapSide, Orientation, Refine, RefineOptions, compute_descriptors,
+    nearest_neighbors, refine, refine_extrinsic, required_eigenpairs, spectral_filters,
 };
 use dynmesh_mesh::TriMesh;
 use dynmesh_spectral::{EigenOptions, Eigenpairs, eigenpairs};
@@ -74,6 +82,10 @@ const K_EIGENVALUES: usize = 100;
 const N_DESCR: usize = 100;
 const SUBSAMPLE: usize = 4;
 const XYZ_WEIGHT: f64 = 0.3;
+/// Name of the camel pairs' proxy truth.
+const PROXY: &str = "proxy: 3-D NN";
+/// Name of the camel pairs' hand-picked truth.
+const HAND_PICKED: &str = "hand-picked landmarks";
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -196,6 +208,8 @@ enum Truth {
     Vertex(u32),
     /// Triangle of mesh 1 and barycentric coordinates.
     Point(u32, [f64; 3]),
+    /// No known correspondence: the vertex is left out of the scores.
+    Unknown,
 }
 
 fn read_truth(path: &std::path::Path) -> Vec<Truth> {
@@ -227,6 +241,7 @@ fn geodesic_error(mesh: &TriMesh, g: &EdgeGraph, src: u32, truth: Truth) -> f64 
     let v = mesh.vertices();
     let targets: Vec<(u32, f64)> = match truth {
         Truth::Vertex(t) => vec![(t, 0.0)],
+        Truth::Unknown => return f64::NAN,
         Truth::Point(f, b) => {
             let tri = mesh.faces()[f as usize];
             let x = [0, 1, 2].map(|t| {
@@ -252,6 +267,7 @@ fn score(mesh1: &TriMesh, g: &EdgeGraph, p2p: &[u32], truth: &[Truth]) -> (f64, 
     let errs: Vec<f64> = p2p
         .par_iter()
         .zip(truth)
+        .filter(|(_, t)| !matches!(t, Truth::Unknown))
         .map(|(&p, &t)| geodesic_error(mesh1, g, p, t) / sa)
         .collect();
     let n = errs.len() as f64;
@@ -293,7 +309,7 @@ struct Frame {
 }
 
 fn frame(mesh: TriMesh) -> Frame {
-    let k = K_EIGENVALUES.max(required_eigenpairs(&Refine::Auto, K, K));
+    let k = K_EIGENVALUES.max(required_eigenpairs(&Refine::Auto, K, K, mesh.n_vertices()));
     let ep = eigenpairs(&mesh, k, &EigenOptions::default()).unwrap();
     Frame { mesh, ep }
 }
@@ -403,7 +419,7 @@ fn configs() -> Vec<Config> {
     let ext = |w: f64| {
         Some(ExtrinsicTerm {
             weight: w,
-            realign: true,
+            ..ExtrinsicTerm::default()
         })
     };
     // The engine's recommended configuration (extrinsic refinement at the
@@ -443,6 +459,14 @@ fn configs() -> Vec<Config> {
             ..rec.clone()
         },
         rec.clone(),
+        Config {
+            name: "recommended, no polish",
+            extrinsic_refine: Some(ExtrinsicTerm {
+                polish: 0,
+                ..ExtrinsicTerm::default()
+            }),
+            ..rec.clone()
+        },
         Config {
             name: "recommended, extrinsic_weight 0",
             extrinsic_refine: None,
@@ -577,20 +601,30 @@ fn main() {
         b: meshes.len() - 1,
         truths: vec![("closest point", truth_c)],
     });
-    // (d) consecutive camel frames, proxy truth.
+    // (d) consecutive camel frames: the proxy truth, and the hand-picked
+    // correspondences of the Python tool's landmark file (17 per pair).
     let base = meshes.len();
     for f in 1..10 {
         meshes.push(camel(f));
     }
+    let picked =
+        PrecomputedLandmarks::read(&root().join("examples/landmarks/landmark_int64.npy")).unwrap();
     for t in 0..9 {
         let ia = if t == 0 { 0 } else { base + t - 1 };
         let ib = base + t;
         let nn = nearest_vertex(&meshes[ia], meshes[ib].vertices());
+        let mut hand = vec![Truth::Unknown; meshes[ib].n_vertices()];
+        for (j, k) in picked.resolve(t).unwrap() {
+            hand[k as usize] = Truth::Vertex(j);
+        }
         cases.push(Case {
             name: format!("camel {t}->{}", t + 1),
             a: ia,
             b: ib,
-            truths: vec![("proxy: 3-D NN", nn.iter().map(|&i| Truth::Vertex(i)).collect())],
+            truths: vec![
+                (PROXY, nn.iter().map(|&i| Truth::Vertex(i)).collect()),
+                (HAND_PICKED, hand),
+            ],
         });
     }
     let cases: Vec<Case> = cases.into_iter().collect();
@@ -620,7 +654,8 @@ fn main() {
         "| case | truth | configuration | landmarks | mean err/√A | share > 0.1√A | side flips | seconds |"
     );
     println!("|---|---|---|---:|---:|---:|---:|---:|");
-    let mut camel_sum: Vec<(f64, f64, usize)> = vec![(0.0, 0.0, 0); cfgs.len()];
+    // Per configuration: sums over the camel pairs, [proxy, hand-picked].
+    let mut camel_sum: Vec<[(f64, f64, usize); 2]> = vec![[(0.0, 0.0, 0); 2]; cfgs.len()];
     for case in &run_cases {
         let (a, b) = (
             frames[case.a].as_ref().unwrap(),
@@ -634,9 +669,10 @@ fn main() {
                 let (m, s) = score(&a.mesh, graphs[case.a].as_ref().unwrap(), &p2p, truth);
                 let flips = side_flips(&a.mesh, &b.mesh, &p2p);
                 if case.name.starts_with("camel") {
-                    camel_sum[ci].0 += m;
-                    camel_sum[ci].1 += s;
-                    camel_sum[ci].2 += 1;
+                    let sum = &mut camel_sum[ci][usize::from(*tn == HAND_PICKED)];
+                    sum.0 += m;
+                    sum.1 += s;
+                    sum.2 += 1;
                 }
                 println!(
                     "| {} | {tn} | {} | {nl} | {m:.4} | {:.1}% | {:.1}% | {secs:.2} |",
@@ -648,15 +684,22 @@ fn main() {
             }
         }
     }
-    if camel_sum.iter().any(|c| c.2 > 0) {
-        println!("\nMean over the camel pairs (proxy truth: 3-D nearest vertex):\n");
-        println!("| configuration | mean err/√A | share > 0.1√A |");
-        println!("|---|---:|---:|");
-        for (cfg, (m, s, n)) in cfgs.iter().zip(&camel_sum) {
-            if *n > 0 {
-                let n = *n as f64;
-                println!("| {} | {:.4} | {:.1}% |", cfg.name, m / n, 100.0 * s / n);
-            }
+    if camel_sum.iter().any(|c| c[0].2 > 0) {
+        println!("\nMean over the camel pairs (every pair has 17 hand-picked points):\n");
+        println!(
+            "| configuration | {PROXY}: mean err/√A | share > 0.1√A | {HAND_PICKED}: mean err/√A | share > 0.1√A |"
+        );
+        println!("|---|---:|---:|---:|---:|");
+        for (cfg, sums) in cfgs.iter().zip(&camel_sum) {
+            let [(pm, ps, pn), (hm, hs, hn)] = sums.map(|(m, s, n)| (m, s, n.max(1) as f64));
+            println!(
+                "| {} | {:.4} | {:.1}% | {:.4} | {:.1}% |",
+                cfg.name,
+                pm / pn,
+                100.0 * ps / pn,
+                hm / hn,
+                100.0 * hs / hn
+            );
         }
     }
     eprintln!("total: {:.1} s", t0.elapsed().as_secs_f64());
