@@ -95,6 +95,7 @@ pub mod descriptor_spec;
 pub mod descriptors;
 pub mod filters;
 pub mod fit;
+mod kdtree;
 pub mod operators;
 pub mod p2p;
 pub mod zoomout;

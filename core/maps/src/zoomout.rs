@@ -48,7 +48,9 @@
 //! `d̃ = Φ2 Φ2ᵀ M2 d` (so rigid motions and smooth bending pass, the
 //! one-edge jitter of a spectral match does not), and every vertex of mesh 2
 //! is matched to the vertex of mesh 1 nearest to `x2_j + d̃_j` in space,
-//! until the map stops changing. The spectral map places a point to within
+//! until the map stops changing (an exact k-d tree search, ties to the
+//! lowest index: about 3 % of a recommended run's wall time). The spectral
+//! map places a point to within
 //! a few edges; this puts it on the vertex under it. `C` is then the
 //! projection of the final map. Measured on the camel: at the 153
 //! hand-picked correspondences the error falls from 0.024 to 0.015·√area
@@ -63,6 +65,7 @@
 
 use crate::MapsError;
 use crate::fit::FunctionalMap;
+use crate::kdtree::KdTree3;
 use crate::p2p::{
     Rows, basis_rows, check_p2p, embed_rows, embed_rows_f32, nn_exact, p2p_to_fm_rows,
 };
@@ -630,7 +633,7 @@ fn polish_extrinsic(
     let n2 = x2.len();
     check_p2p(&p2p, x1.len(), n2)?;
     let phi2 = basis_rows(ep2, k2)?;
-    let points: Vec<f64> = x1.iter().flatten().copied().collect();
+    let tree = KdTree3::new(x1);
     let mut done = 0;
     for _ in 0..rounds {
         // coef = Φ2ᵀ M2 d (k2 × 3), summed in vertex order (deterministic).
@@ -646,11 +649,11 @@ fn polish_extrinsic(
                 }
             }
         }
-        let queries: Vec<f64> = (0..n2)
-            .flat_map(|j| {
+        let queries: Vec<[f64; 3]> = (0..n2)
+            .map(|j| {
                 let row = &phi2[j * k2..(j + 1) * k2];
-                let (coef, y) = (&coef, x2[j]);
-                (0..3).map(move |t| {
+                let y = x2[j];
+                std::array::from_fn(|t| {
                     let d: f64 = coef[t * k2..(t + 1) * k2]
                         .iter()
                         .zip(row)
@@ -660,23 +663,10 @@ fn polish_extrinsic(
                 })
             })
             .collect();
-        if queries.iter().any(|q| !q.is_finite()) {
+        if queries.iter().flatten().any(|q| !q.is_finite()) {
             return Err(MapsError::NonFinite("deformation polish"));
         }
-        let next = nn_exact(
-            Rows {
-                data: &points,
-                n: x1.len(),
-                dim: 3,
-                stride: 3,
-            },
-            Rows {
-                data: &queries,
-                n: n2,
-                dim: 3,
-                stride: 3,
-            },
-        );
+        let next = tree.nearest_all(&queries);
         done += 1;
         let same = next == p2p;
         p2p = next;
