@@ -495,7 +495,6 @@ fn configs() -> Vec<Config> {
         Config {
             name: "recommended, refine none",
             refine: Refine::None,
-            extrinsic_refine: None,
             ..rec.clone()
         },
     ]

@@ -41,7 +41,7 @@
 //! the fit. `w = 0` is exactly [`refine`].
 //!
 //! # Deformation polish (`ExtrinsicTerm::polish`)
-//! After that schedule, `polish` rounds (default
+//! After that schedule (any but [`Refine::None`]), `polish` rounds (default
 //! [`EXTRINSIC_POLISH_ITERATIONS`]) of a smooth non-rigid registration: the
 //! displacement `d_j = x1[p2p(j)] − x2_j` of every vertex of mesh 2 is
 //! low-passed on mesh 2's first `k2` eigenfunctions,
@@ -604,7 +604,7 @@ pub struct ExtrinsicTerm {
     pub realign: bool,
     /// Most rounds of the deformation polish after the schedule (module
     /// doc; default [`EXTRINSIC_POLISH_ITERATIONS`], `0` = none). Not run
-    /// when `weight == 0`.
+    /// when `weight == 0` or with [`Refine::None`].
     pub polish: usize,
 }
 
@@ -993,7 +993,8 @@ pub fn refine_extrinsic(
         }
         Refine::Icp { max_iter } => icp_extrinsic(c, mesh1, mesh2, ep1, ep2, max_iter, term),
     }?;
-    if term.polish == 0 {
+    // No refinement asked, no polish: 'none' keeps the fitted C.
+    if term.polish == 0 || *refine_choice == Refine::None {
         return Ok(scheduled);
     }
     let RefinedMap {
@@ -1196,6 +1197,19 @@ mod tests {
             ext.iterations > raw.iterations
                 && ext.iterations <= raw.iterations + EXTRINSIC_POLISH_ITERATIONS
         );
+        // 'none' is no refinement: the fitted C, and no polish.
+        let none = refine_extrinsic(
+            &c,
+            &m1,
+            &m2,
+            &ep1,
+            &ep2,
+            &Refine::None,
+            &opts,
+            &ExtrinsicTerm::default(),
+        )
+        .unwrap();
+        assert_eq!((&none.map, none.iterations), (&c, 0));
         let phi1 = basis_rows(&ep1, ext.map.k1).unwrap();
         assert_eq!(
             ext.map,
