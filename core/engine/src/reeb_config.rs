@@ -326,20 +326,19 @@ impl Cx {
     }
 
     pub(crate) fn positive_int(&self, v: &Value, f: &str) -> Result<usize, ConfigError> {
-        match v {
-            Value::Number(n) => n.as_u64().filter(|&x| x > 0).and_then(|x| usize::try_from(x).ok()).ok_or_else(|| self.invalid(f, "a positive integer", v)),
-            other => Err(self.invalid(f, "a positive integer", other)),
-        }
+        self.int_at_least(v, f, 1, "a positive integer")
     }
 
     pub(crate) fn non_negative_int(&self, v: &Value, f: &str) -> Result<usize, ConfigError> {
-        match v {
-            Value::Number(n) => n
-                .as_u64()
-                .and_then(|x| usize::try_from(x).ok())
-                .ok_or_else(|| self.invalid(f, "a non-negative integer", v)),
-            other => Err(self.invalid(f, "a non-negative integer", other)),
-        }
+        self.int_at_least(v, f, 0, "a non-negative integer")
+    }
+
+    /// An integer `≥ min` that fits `usize`; otherwise an error saying `what`.
+    fn int_at_least(&self, v: &Value, f: &str, min: u64, what: &str) -> Result<usize, ConfigError> {
+        v.as_u64()
+            .filter(|&x| x >= min)
+            .and_then(|x| usize::try_from(x).ok())
+            .ok_or_else(|| self.invalid(f, what, v))
     }
 
     pub(crate) fn positive_float(&self, v: &Value, f: &str) -> Result<f64, ConfigError> {

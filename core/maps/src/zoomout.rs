@@ -64,10 +64,11 @@
 //! `max_iter` iterations); the result's `p2p_21` is that of the final `C`.
 
 use crate::MapsError;
+use crate::descriptors::lowpass;
 use crate::fit::FunctionalMap;
 use crate::kdtree::KdTree3;
 use crate::p2p::{
-    Rows, basis_rows, check_p2p, embed_rows, embed_rows_f32, nn_exact, p2p_to_fm_rows,
+    Rows, basis_rows, check_p2p, embed_rows, embed_rows_f32, nn_exact, p2p_to_fm, p2p_to_fm_rows,
 };
 use dynmesh_mesh::TriMesh;
 use dynmesh_spectral::Eigenpairs;
@@ -632,36 +633,22 @@ fn polish_extrinsic(
     let (x1, x2) = (mesh1.vertices(), mesh2.vertices());
     let n2 = x2.len();
     check_p2p(&p2p, x1.len(), n2)?;
-    let phi2 = basis_rows(ep2, k2)?;
     let tree = KdTree3::new(x1);
     let mut done = 0;
+    let mut d = vec![0.0; 3 * n2];
     for _ in 0..rounds {
-        // coef = Φ2ᵀ M2 d (k2 × 3), summed in vertex order (deterministic).
-        let mut coef = vec![0.0; 3 * k2];
+        // d (n2 × 3, column-major), then Φ2 Φ2ᵀ M2 d.
         for (j, (&i, y)) in p2p.iter().zip(x2).enumerate() {
             let x = x1[i as usize];
-            let m = ep2.mass[j];
-            let row = &phi2[j * k2..(j + 1) * k2];
             for t in 0..3 {
-                let w = m * (x[t] - y[t]);
-                for (c, &f) in coef[t * k2..(t + 1) * k2].iter_mut().zip(row) {
-                    *c += w * f;
-                }
+                d[j + n2 * t] = x[t] - y[t];
             }
         }
-        let queries: Vec<[f64; 3]> = (0..n2)
-            .map(|j| {
-                let row = &phi2[j * k2..(j + 1) * k2];
-                let y = x2[j];
-                std::array::from_fn(|t| {
-                    let d: f64 = coef[t * k2..(t + 1) * k2]
-                        .iter()
-                        .zip(row)
-                        .map(|(c, f)| c * f)
-                        .sum();
-                    y[t] + d
-                })
-            })
+        let smooth = lowpass(&d, &ep2.vectors, &ep2.mass, k2)?;
+        let queries: Vec<[f64; 3]> = x2
+            .iter()
+            .enumerate()
+            .map(|(j, y)| std::array::from_fn(|t| y[t] + smooth[j + n2 * t]))
             .collect();
         if queries.iter().flatten().any(|q| !q.is_finite()) {
             return Err(MapsError::NonFinite("deformation polish"));
@@ -1002,11 +989,9 @@ pub fn refine_extrinsic(
         p2p_21,
         iterations,
     } = scheduled;
-    let (k1, k2) = (map.k1, map.k2);
-    let (p2p, rounds) = polish_extrinsic(p2p_21, mesh1, mesh2, ep2, k2, term.polish)?;
-    let phi1 = basis_rows(ep1, k1)?;
+    let (p2p, rounds) = polish_extrinsic(p2p_21, mesh1, mesh2, ep2, map.k2, term.polish)?;
     Ok(RefinedMap {
-        map: p2p_to_fm_rows(&p2p, &phi1, k1, k1, ep2, k2),
+        map: p2p_to_fm(&p2p, ep1, map.k1, ep2, map.k2)?,
         p2p_21: p2p,
         iterations: iterations + rounds,
     })
@@ -1017,7 +1002,7 @@ pub fn refine_extrinsic(
 mod tests {
     use super::*;
     use crate::fit::{FitWeights, MapSide, fit_functional_map};
-    use crate::p2p::{fm_to_p2p, p2p_to_fm};
+    use crate::p2p::fm_to_p2p;
     use crate::fixtures::{camel, deformed, mean_error, permutation, permuted};
     use crate::{DescriptorParams, DescriptorSpec, compute_descriptors};
     use dynmesh_spectral::{EigenOptions, eigenpairs};
@@ -1210,10 +1195,9 @@ mod tests {
         )
         .unwrap();
         assert_eq!((&none.map, none.iterations), (&c, 0));
-        let phi1 = basis_rows(&ep1, ext.map.k1).unwrap();
         assert_eq!(
             ext.map,
-            p2p_to_fm_rows(&ext.p2p_21, &phi1, ext.map.k1, ext.map.k1, &ep2, ext.map.k2)
+            p2p_to_fm(&ext.p2p_21, &ep1, ext.map.k1, &ep2, ext.map.k2).unwrap()
         );
         let (ca, sa) = (0.5f64.cos(), 0.5f64.sin());
         let moved: Vec<[f64; 3]> = m2
