@@ -488,19 +488,21 @@ pub fn lowpass(
     }
     let c = values.len() / n;
     let mut out = vec![0.0; n * c];
-    for col in 0..c {
-        let x = &values[col * n..(col + 1) * n];
-        let o = &mut out[col * n..(col + 1) * n];
-        for j in 0..k_smooth {
-            let phi = &evecs[j * n..(j + 1) * n];
-            let coef: f64 = phi
-                .iter()
-                .zip(mass)
-                .zip(x)
-                .map(|((p, m), v)| p * m * v)
-                .sum();
-            for (oi, p) in o.iter_mut().zip(phi) {
-                *oi += coef * p;
+    // One pass over each eigenvector for all the columns (the sums and the
+    // updates of every column in the same order as column by column).
+    let mut coef = vec![0.0; c];
+    for j in 0..k_smooth {
+        let phi = &evecs[j * n..(j + 1) * n];
+        coef.fill(0.0);
+        for (i, (p, m)) in phi.iter().zip(mass).enumerate() {
+            let pm = p * m;
+            for (col, a) in coef.iter_mut().enumerate() {
+                *a += pm * values[col * n + i];
+            }
+        }
+        for (col, &a) in coef.iter().enumerate() {
+            for (oi, p) in out[col * n..(col + 1) * n].iter_mut().zip(phi) {
+                *oi += a * p;
             }
         }
     }

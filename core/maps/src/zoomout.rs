@@ -49,7 +49,7 @@
 //! one-edge jitter of a spectral match does not), and every vertex of mesh 2
 //! is matched to the vertex of mesh 1 nearest to `x2_j + d̃_j` in space,
 //! until the map stops changing (an exact k-d tree search, ties to the
-//! lowest index: about 3 % of a recommended run's wall time). The spectral
+//! lowest index: 3–4 % of a recommended run's wall time). The spectral
 //! map places a point to within
 //! a few edges; this puts it on the vertex under it. `C` is then the
 //! projection of the final map. Measured on the camel: at the 153
