@@ -24,8 +24,11 @@
 //!   that vanishes is replaced by a fresh orthogonal random one.
 //! - The shift-invert products `M^{1/2} A⁻¹ M^{1/2} Q_j` solve the eight
 //!   columns of a block together, interleaved row by row (vectorised).
-//! - Rayleigh–Ritz on the block tridiagonal matrix (faer's dense
-//!   self-adjoint eigen), first when the basis holds `8/3 · want + 64`
+//! - Rayleigh–Ritz on the block tridiagonal matrix (semi-bandwidth 8):
+//!   its eigenvalues by faer's dense self-adjoint eigen without vectors,
+//!   the eigenvectors of only the wanted ones by inverse iteration on the
+//!   band ([`crate::band`]; a dense eigendecomposition with all vectors
+//!   took twice as long), first when the basis holds `8/3 · want + 64`
 //!   vectors for the requested margin `want = k + max(10, k/5)` (where the
 //!   camel frames converge for k = 20, 50, 100, a block to spare), then at
 //!   basis sizes extrapolated from the growth of the converged count. A
@@ -50,10 +53,11 @@
 //! # Accuracy and cost
 //! On camel frames of scene 1 (5,000 vertices) the 100 eigenvalues agree
 //! with scipy's `eigsh(−W, 100, M, sigma=−1e-6)` to a relative 3.5e-14;
-//! `eigenpairs(k = 100)` costs about 105–110 ms of CPU on this machine
-//! (384 Lanczos vectors, one Rayleigh–Ritz: solves ~17 ms,
-//! re-orthogonalisation ~40 ms, Rayleigh–Ritz and Ritz vectors ~28 ms,
-//! post-processing ~12 ms, factorisations and count check ~10 ms).
+//! `eigenpairs(k = 100)` costs about 100 ms on this machine (384 Lanczos
+//! vectors, one Rayleigh–Ritz: solves ~16 ms, re-orthogonalisation ~42 ms,
+//! eigenvalues of the band ~9 ms, its wanted eigenvectors ~5 ms, Ritz
+//! vectors ~14 ms, post-processing ~7 ms, factorisations and count check
+//! ~6 ms).
 //!
 //! # Determinism
 //! Everything is sequential and the start block comes from a fixed-seed
@@ -76,6 +80,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 use crate::SpectralError;
+use crate::band::InverseIteration;
 use crate::cholesky::{Cholesky, Ldlt, Pattern, mass_plus_stiffness};
 
 /// The lowest `k` eigenpairs of `−W φ = λ M φ`.
@@ -413,6 +418,23 @@ fn sym_eig(a: &[f64], m: usize) -> Result<(Vec<f64>, Vec<f64>), SpectralError> {
     Ok((vals, vecs))
 }
 
+/// Eigenvalues (ascending) of the dense symmetric `m × m` column-major `a`.
+fn sym_eigenvalues(a: &[f64], m: usize) -> Result<Vec<f64>, SpectralError> {
+    let a = MatRef::from_column_major_slice(a, m, m);
+    let mut s = faer::diag::Diag::<f64>::zeros(m);
+    let par = Par::Seq;
+    let mut mem = MemBuffer::try_new(self_adjoint_evd_scratch::<f64>(
+        m,
+        ComputeEigenvectors::No,
+        par,
+        Default::default(),
+    ))
+    .map_err(|_| SpectralError::Factorization("out of memory in the dense eigensolver".into()))?;
+    self_adjoint_evd(a, s.as_mut(), None, par, MemStack::new(&mut mem), Default::default())
+        .map_err(|e| SpectralError::Factorization(format!("dense eigensolver failed: {e:?}")))?;
+    Ok((0..m).map(|i| s[i]).collect())
+}
+
 /// `dst (r×c) = op(a)·b` helpers on column-major slices.
 fn gemm_tn(dst: &mut [f64], a: &[f64], b: &[f64], n: usize, ca: usize, cb: usize) {
     // dst (ca×cb) = aᵀ (ca×n) · b (n×cb)
@@ -570,7 +592,17 @@ fn solve_once(
         return dense_solve(ctx, want);
     }
     let mut rng = Lcg(opts.seed);
-    let mut q: Vec<f64> = Vec::with_capacity(n * (max_m + b));
+    // Rayleigh–Ritz checks: the first once the basis holds `8/3 · want + 64`
+    // vectors (where the camel frames of scene 1 converge for k = 20, 50
+    // and 100, with a block to spare), then by linear extrapolation of the
+    // converged count.
+    let mut next_check = (8 * want / 3 + 64).div_ceil(b).max(2);
+    // The basis is reserved up to the next check, not up to `max_m`: a
+    // reservation that large is mapped afresh on every call, and faulting
+    // its pages in cost 15 % of a call; one this size is reused from the
+    // heap by the next call.
+    let columns_by = |check: usize| (check + 1).saturating_mul(b).min(max_m + b);
+    let mut q: Vec<f64> = Vec::with_capacity(n * columns_by(next_check));
     let mut u: Vec<f64> = (0..n * b).map(|_| rng.next()).collect();
     let mut h = vec![0.0; 0];
     orthonormalise(&q, 0, &mut u, b, n, &mut h, &mut rng, true);
@@ -579,11 +611,6 @@ fn solve_once(
     let mut a_blocks: Vec<Vec<f64>> = Vec::new();
     let mut b_blocks: Vec<Vec<f64>> = Vec::new();
     let mut steps = 0usize;
-    // Rayleigh–Ritz checks: the first once the basis holds `8/3 · want + 64`
-    // vectors (where the camel frames of scene 1 converge for k = 20, 50
-    // and 100, with a block to spare), then by linear extrapolation of the
-    // converged count.
-    let mut next_check = (8 * want / 3 + 64).div_ceil(b).max(2);
     let mut last_check: Option<(usize, usize)> = None;
     loop {
         let m = q.len() / n; // columns so far, the last block is Q_j
@@ -628,6 +655,7 @@ fn solve_once(
             };
             last_check = Some((steps, n_conv));
             next_check = steps + grow;
+            q.reserve_exact((n * columns_by(next_check)).saturating_sub(q.len()));
         }
     }
 }
@@ -670,13 +698,33 @@ fn rayleigh_ritz(
             }
         }
     }
-    let (theta, svec) = sym_eig(&t, m)?;
+    // The eigenvalues (ascending) of the whole band, the eigenvectors of
+    // only the wanted ones, largest θ (lowest λ) first, by inverse iteration.
+    let theta = sym_eigenvalues(&t, m)?;
+    let mut band = vec![0.0; (b + 1) * m];
+    for (j, aj) in a_blocks.iter().enumerate() {
+        for c in 0..b {
+            for r in c..b {
+                band[(r - c) + (j * b + c) * (b + 1)] = aj[r + c * b];
+            }
+        }
+        if j + 1 < s {
+            // B_j is upper triangular: T[(j+1)b + r, jb + c] for r ≤ c.
+            let bj = &b_blocks[j];
+            for c in 0..b {
+                for r in 0..=c {
+                    band[(b + r - c) + (j * b + c) * (b + 1)] = bj[r + c * b];
+                }
+            }
+        }
+    }
+    let t_norm = theta.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let mut inverse = InverseIteration::new(&band, m, b, t_norm);
     let blast = &b_blocks[s - 1];
-    // Largest θ first = lowest λ.
     let mut n_conv = 0usize;
     for idx in (0..m).rev().take(want) {
         let th = theta[idx];
-        let col = &svec[idx * m..(idx + 1) * m];
+        let col = inverse.vector(th);
         let last = &col[(s - 1) * b..s * b];
         let mut e2 = 0.0;
         for r in 0..b {
@@ -704,11 +752,8 @@ fn rayleigh_ritz(
     }
     let n_conv = (n_out + 1).min(n_conv);
     // Ritz vectors Y = Q_m S_sel, φ = M^{-1/2} y.
-    let mut ssel = vec![0.0; m * n_conv];
-    for c in 0..n_conv {
-        let idx = m - 1 - c;
-        ssel[c * m..(c + 1) * m].copy_from_slice(&svec[idx * m..(idx + 1) * m]);
-    }
+    let mut ssel = inverse.into_vectors();
+    ssel.truncate(m * n_conv);
     let mut phi = vec![0.0; n * n_conv];
     gemm_nn(&mut phi, &q[..n * m], &ssel, n, m, n_conv);
     for col in phi.chunks_mut(n) {

@@ -27,6 +27,7 @@
 //!
 //! The library never prints; every failure is a [`SpectralError`].
 
+mod band;
 mod cholesky;
 mod dissection;
 mod eigen;

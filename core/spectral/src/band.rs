@@ -1,0 +1,352 @@
+//! Selected eigenvectors of a symmetric band matrix by inverse iteration.
+//!
+//! The block Lanczos of [`crate::eigen`] ends with a Rayleigh–Ritz step on
+//! its block tridiagonal matrix `T` (`m × m`, semi-bandwidth `b`), of which
+//! only the largest hundred or so eigenpairs are wanted. A dense
+//! eigendecomposition computes all `m` vectors; here the eigenvalues come
+//! from a dense values-only decomposition and each wanted vector from
+//! inverse iteration on the band (`O(m b²)` per vector), as LAPACK's
+//! `stein` does for tridiagonal matrices.
+//!
+//! Storage: the lower band of `T`, `band[d + i·(b+1)] = T(i+d, i)` for
+//! `d = 0..=b` (entries past the last row are zero).
+
+/// The LU factors, with partial pivoting, of `T − θI` for a symmetric band
+/// `T` (LAPACK `gbtf2`'s layout: `kl = ku = b`, `2b` super-diagonals in `U`
+/// after the row interchanges, `ldab = 3b + 1`).
+pub(crate) struct ShiftedBandLu {
+    m: usize,
+    b: usize,
+    /// `T` itself in the factor's layout, copied before each factorisation.
+    base: Vec<f64>,
+    ab: Vec<f64>,
+    piv: Vec<usize>,
+}
+
+impl ShiftedBandLu {
+    /// A workspace for the `m × m` band `band` (module doc) of
+    /// semi-bandwidth `b`.
+    pub(crate) fn new(band: &[f64], m: usize, b: usize) -> Self {
+        let ldab = 3 * b + 1;
+        let kv = 2 * b;
+        let mut base = vec![0.0; ldab * m];
+        for j in 0..m {
+            let col = &mut base[j * ldab..(j + 1) * ldab];
+            // Rows j−b ..= j+b of column j: T(i, j) = T(j, i) above the diagonal.
+            for i in j.saturating_sub(b)..=(j + b).min(m - 1) {
+                col[kv + i - j] = if i >= j {
+                    band[(i - j) + j * (b + 1)]
+                } else {
+                    band[(j - i) + i * (b + 1)]
+                };
+            }
+        }
+        Self {
+            m,
+            b,
+            ab: base.clone(),
+            base,
+            piv: vec![0; m],
+        }
+    }
+
+    /// Factors `T − θI`. A pivot of magnitude below `tiny` is replaced by
+    /// `±tiny`, so that `θ` may be an eigenvalue (then the solves amplify
+    /// its eigenvector, which is the point).
+    pub(crate) fn factor(&mut self, theta: f64, tiny: f64) {
+        let (m, b) = (self.m, self.b);
+        let ldab = 3 * b + 1;
+        let kv = 2 * b;
+        self.ab.copy_from_slice(&self.base);
+        let ab = &mut self.ab;
+        for j in 0..m {
+            ab[kv + j * ldab] -= theta;
+        }
+        let mut ju = 0usize;
+        for j in 0..m {
+            let km = b.min(m - 1 - j);
+            let (left, right) = ab.split_at_mut((j + 1) * ldab);
+            let col = &mut left[j * ldab..];
+            let mut jp = 0;
+            let mut best = col[kv].abs();
+            for (t, v) in col[kv + 1..=kv + km].iter().enumerate() {
+                if v.abs() > best {
+                    best = v.abs();
+                    jp = t + 1;
+                }
+            }
+            self.piv[j] = j + jp;
+            ju = ju.max((j + b + jp).min(m - 1));
+            if jp != 0 {
+                // Swap rows j and j + jp over columns j ..= ju.
+                col.swap(kv, kv + jp);
+                for (c, cc) in (j + 1..=ju).zip(right.chunks_exact_mut(ldab)) {
+                    cc.swap(kv + j - c, kv + j + jp - c);
+                }
+            }
+            let p = col[kv];
+            let p = if p.abs() < tiny {
+                if p < 0.0 { -tiny } else { tiny }
+            } else {
+                p
+            };
+            col[kv] = p;
+            if km > 0 {
+                let inv = 1.0 / p;
+                let lcol = &mut col[kv + 1..=kv + km];
+                for l in lcol.iter_mut() {
+                    *l *= inv;
+                }
+                let lcol: &[f64] = lcol;
+                for (c, cc) in (j + 1..=ju).zip(right.chunks_exact_mut(ldab)) {
+                    let u = cc[kv + j - c];
+                    if u != 0.0 {
+                        let dst = &mut cc[kv + j + 1 - c..=kv + j + km - c];
+                        for (d, l) in dst.iter_mut().zip(lcol) {
+                            *d -= l * u;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Solves `(T − θI) x = y` in place with the last factors.
+    pub(crate) fn solve(&self, x: &mut [f64]) {
+        let (m, b) = (self.m, self.b);
+        let ldab = 3 * b + 1;
+        let kv = 2 * b;
+        for (j, col) in self.ab.chunks_exact(ldab).enumerate() {
+            let l = self.piv[j];
+            if l != j {
+                x.swap(l, j);
+            }
+            let km = b.min(m - 1 - j);
+            let (head, tail) = x.split_at_mut(j + 1);
+            let xj = head[j];
+            if xj != 0.0 {
+                for (xi, l) in tail[..km].iter_mut().zip(&col[kv + 1..=kv + km]) {
+                    *xi -= l * xj;
+                }
+            }
+        }
+        for (j, col) in self.ab.chunks_exact(ldab).enumerate().rev() {
+            let xj = x[j] / col[kv];
+            x[j] = xj;
+            if xj != 0.0 {
+                let lo = j.saturating_sub(kv);
+                let u = &col[kv - (j - lo)..kv];
+                for (xi, ui) in x[lo..j].iter_mut().zip(u) {
+                    *xi -= ui * xj;
+                }
+            }
+        }
+    }
+}
+
+/// Inverse iterations per vector. The start is a fixed pseudo-random
+/// vector; each solve shrinks its components along the other eigenvectors
+/// by `|θ̂ − θ| / |θ_i − θ̂|`, where `θ̂`, computed by a backward-stable
+/// method, is within about `ε‖T‖` of `θ`: for eigenvalues `10⁻⁶ ‖T‖` apart
+/// or more (closer ones form a cluster, orthogonalised against each other
+/// at every iteration) that is `2·10⁻¹⁰` or less, and two solves leave
+/// `4·10⁻²⁰`.
+const ITERATIONS: usize = 2;
+
+/// Eigenvectors of a symmetric band matrix for given eigenvalues, computed
+/// one at a time (in the order asked) by [`InverseIteration::vector`].
+pub(crate) struct InverseIteration {
+    m: usize,
+    lu: ShiftedBandLu,
+    tiny: f64,
+    cluster_gap: f64,
+    /// Vectors found so far (`m` each) with their eigenvalues.
+    found: Vec<f64>,
+    thetas: Vec<f64>,
+    seed: u64,
+}
+
+impl InverseIteration {
+    /// `band` as in the module doc; `norm` is a bound on `‖T‖` (the largest
+    /// eigenvalue magnitude will do).
+    pub(crate) fn new(band: &[f64], m: usize, b: usize, norm: f64) -> Self {
+        let norm = norm.max(f64::MIN_POSITIVE);
+        Self {
+            m,
+            lu: ShiftedBandLu::new(band, m, b),
+            tiny: f64::EPSILON * norm,
+            cluster_gap: 1e-6 * norm,
+            found: Vec::new(),
+            thetas: Vec::new(),
+            seed: 0x1D7E_75E0_0000_0001,
+        }
+    }
+
+    /// The unit eigenvector for the eigenvalue `theta` (as computed by a
+    /// backward-stable method), orthogonal to the earlier vectors whose
+    /// eigenvalues lie within `10⁻⁶ ‖T‖` of it. Asked in monotone order of
+    /// `theta`, each such cluster is contiguous.
+    pub(crate) fn vector(&mut self, theta: f64) -> &[f64] {
+        let m = self.m;
+        self.lu.factor(theta, self.tiny);
+        let mut x: Vec<f64> = (0..m)
+            .map(|_| {
+                self.seed = self
+                    .seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((self.seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+            })
+            .collect();
+        // The cluster: the trailing found vectors within the gap.
+        let mut c0 = self.thetas.len();
+        while c0 > 0 && (self.thetas[c0 - 1] - theta).abs() <= self.cluster_gap {
+            c0 -= 1;
+        }
+        for _ in 0..ITERATIONS {
+            self.lu.solve(&mut x);
+            for _pass in 0..2 {
+                for v in self.found[c0 * m..].chunks_exact(m) {
+                    let d: f64 = v.iter().zip(&x).map(|(a, b)| a * b).sum();
+                    for (xi, vi) in x.iter_mut().zip(v) {
+                        *xi -= d * vi;
+                    }
+                }
+            }
+            let nrm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if nrm > 0.0 && nrm.is_finite() {
+                for v in &mut x {
+                    *v /= nrm;
+                }
+            }
+        }
+        self.found.extend_from_slice(&x);
+        self.thetas.push(theta);
+        &self.found[self.found.len() - m..]
+    }
+
+    /// The vectors found so far, `m` each, in the order asked.
+    pub(crate) fn into_vectors(self) -> Vec<f64> {
+        self.found
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    }
+
+    /// A random symmetric band matrix: (band, dense column-major).
+    fn random_band(m: usize, b: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let mut s = seed;
+        let mut band = vec![0.0; (b + 1) * m];
+        let mut dense = vec![0.0; m * m];
+        for i in 0..m {
+            for d in 0..=b {
+                if i + d < m {
+                    let v = lcg(&mut s) + if d == 0 { 3.0 * (i as f64) / m as f64 } else { 0.0 };
+                    band[d + i * (b + 1)] = v;
+                    dense[(i + d) + i * m] = v;
+                    dense[i + (i + d) * m] = v;
+                }
+            }
+        }
+        (band, dense)
+    }
+
+    fn dense_values(a: &[f64], m: usize) -> Vec<f64> {
+        let a = faer::MatRef::from_column_major_slice(a, m, m);
+        let mut s: Vec<f64> = a.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+        s.sort_by(f64::total_cmp);
+        s
+    }
+
+    fn residual(dense: &[f64], m: usize, x: &[f64], theta: f64) -> f64 {
+        (0..m)
+            .map(|i| {
+                let ax: f64 = (0..m).map(|j| dense[i + j * m] * x[j]).sum();
+                (ax - theta * x[i]).powi(2)
+            })
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    #[test]
+    fn lu_solves_a_shifted_band_system() {
+        let (m, b) = (40, 5);
+        let (band, dense) = random_band(m, b, 7);
+        let theta = 0.37;
+        let mut lu = ShiftedBandLu::new(&band, m, b);
+        lu.factor(theta, 1e-300);
+        let x0: Vec<f64> = (0..m).map(|i| (i as f64 * 0.3).sin()).collect();
+        let y: Vec<f64> = (0..m)
+            .map(|i| (0..m).map(|j| dense[i + j * m] * x0[j]).sum::<f64>() - theta * x0[i])
+            .collect();
+        let mut x = y.clone();
+        lu.solve(&mut x);
+        let err = x.iter().zip(&x0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(err < 1e-9, "solve error {err}");
+    }
+
+    #[test]
+    fn vectors_are_eigenvectors_and_orthonormal() {
+        let (m, b) = (120, 8);
+        let (band, dense) = random_band(m, b, 11);
+        let vals = dense_values(&dense, m);
+        let norm = vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut inv = InverseIteration::new(&band, m, b, norm);
+        let want = 30;
+        for idx in (m - want..m).rev() {
+            let x = inv.vector(vals[idx]).to_vec();
+            let r = residual(&dense, m, &x, vals[idx]);
+            assert!(r < 1e-12 * norm, "pair {idx}: residual {r}");
+        }
+        let v = inv.into_vectors();
+        for i in 0..want {
+            for j in 0..want {
+                let d: f64 = (0..m).map(|r| v[r + i * m] * v[r + j * m]).sum();
+                let expect = if i == j { 1.0 } else { 0.0 };
+                assert!((d - expect).abs() < 1e-9, "({i},{j}) {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_degenerate_eigenspace_gets_an_orthonormal_basis() {
+        // Two identical uncoupled blocks: every eigenvalue is double.
+        let (h, b) = (30, 4);
+        let (band1, dense1) = random_band(h, b, 5);
+        let m = 2 * h;
+        let mut band = vec![0.0; (b + 1) * m];
+        let mut dense = vec![0.0; m * m];
+        for i in 0..h {
+            for d in 0..=b {
+                band[d + i * (b + 1)] = band1[d + i * (b + 1)];
+                band[d + (i + h) * (b + 1)] = band1[d + i * (b + 1)];
+            }
+            for j in 0..h {
+                dense[i + j * m] = dense1[i + j * h];
+                dense[(i + h) + (j + h) * m] = dense1[i + j * h];
+            }
+        }
+        let vals = dense_values(&dense, m);
+        let norm = vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut inv = InverseIteration::new(&band, m, b, norm);
+        let top = [vals[m - 1], vals[m - 2]];
+        assert!((top[0] - top[1]).abs() < 1e-12 * norm);
+        let x0 = inv.vector(top[0]).to_vec();
+        let x1 = inv.vector(top[1]).to_vec();
+        for (x, t) in [(&x0, top[0]), (&x1, top[1])] {
+            assert!(residual(&dense, m, x, t) < 1e-12 * norm);
+        }
+        let d: f64 = x0.iter().zip(&x1).map(|(a, b)| a * b).sum();
+        assert!(d.abs() < 1e-12, "cluster vectors not orthogonal: {d}");
+    }
+}
