@@ -11,6 +11,165 @@
 //! Storage: the lower band of `T`, `band[d + i·(b+1)] = T(i+d, i)` for
 //! `d = 0..=b` (entries past the last row are zero).
 
+/// The eigenvalues, ascending, of the symmetric band matrix `band`
+/// (`m × m`, semi-bandwidth `b`, module doc): Schwarz's reduction to
+/// tridiagonal form by Givens rotations, each fill-in chased down the band
+/// (`O(m² b)`, LAPACK `sbtrd` without the transformation), then the
+/// implicit QL algorithm with Wilkinson shifts on the tridiagonal matrix.
+/// Both steps are backward stable: every eigenvalue is within a small
+/// multiple of `ε ‖T‖`. `None` when an entry is not finite or the QL
+/// iteration does not converge
+/// (60 sweeps for one eigenvalue; not seen in practice).
+pub(crate) fn band_eigenvalues(band: &[f64], m: usize, b: usize) -> Option<Vec<f64>> {
+    // The lower band with room for one bulge, `A(i, k) = a[(i − k) + k·ld]`
+    // for `0 ≤ i − k ≤ b + 1` (small enough to stay in the L1 cache).
+    // Scaled to entries of magnitude ≤ 1, so that the rotations may take
+    // `√(x² + y²)` (a third of the cost of `hypot`) without overflow.
+    let ld = b + 2;
+    let scale = band.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if !scale.is_finite() {
+        return None;
+    }
+    if scale == 0.0 {
+        return Some(vec![0.0; m]);
+    }
+    let mut a = vec![0.0; ld * m];
+    for j in 0..m {
+        for d in 0..=b.min(m - 1 - j) {
+            a[d + j * ld] = band[d + j * (b + 1)] / scale;
+        }
+    }
+    // A ← G A Gᵀ in the plane (p, p+1), G = [c s; −s c]. Rows p and p+1
+    // hold non-zeros in columns p − b .. p + b + 1 only: the band, plus the
+    // one bulge being chased (at distance b + 1).
+    let rotate = |a: &mut [f64], p: usize, c: f64, s: f64| {
+        let q = p + 1;
+        for k in p.saturating_sub(b)..p {
+            let (ip, iq) = ((p - k) + k * ld, (q - k) + k * ld);
+            let (x, y) = (a[ip], a[iq]);
+            a[ip] = c * x + s * y;
+            a[iq] = c * y - s * x;
+        }
+        let (app, aqp, aqq) = (a[p * ld], a[1 + p * ld], a[q * ld]);
+        // The 2 × 2 block [app aqp; aqp aqq] ← G · it · Gᵀ.
+        let (x0, x1) = (c * app + s * aqp, c * aqp + s * aqq);
+        let (y0, y1) = (c * aqp - s * app, c * aqq - s * aqp);
+        a[p * ld] = c * x0 + s * x1;
+        a[1 + p * ld] = c * y0 + s * y1;
+        a[q * ld] = c * y1 - s * y0;
+        let hi = (q + b).min(m - 1);
+        for k in q + 1..=hi {
+            let (kp, kq) = ((k - p) + p * ld, (k - q) + q * ld);
+            let (x, y) = (a[kp], a[kq]);
+            a[kp] = c * x + s * y;
+            a[kq] = c * y - s * x;
+        }
+    };
+    // The rotation in the plane (r − 1, r) that zeroes A(r, k) against A(r − 1, k).
+    let annihilate = |a: &mut [f64], r: usize, k: usize| {
+        let (x, y) = (a[(r - 1 - k) + k * ld], a[(r - k) + k * ld]);
+        if y != 0.0 {
+            let h = (x * x + y * y).sqrt();
+            let h = if h > 0.0 { h } else { x.hypot(y) };
+            rotate(a, r - 1, x / h, y / h);
+            a[(r - k) + k * ld] = 0.0;
+        }
+    };
+    if b > 1 {
+        for j in 0..m.saturating_sub(2) {
+            for i in (j + 2..=(j + b).min(m - 1)).rev() {
+                if a[(i - j) + j * ld] == 0.0 {
+                    continue;
+                }
+                annihilate(&mut a, i, j);
+                // The fill-in at (i + b, i − 1), chased down by steps of b.
+                let (mut r, mut k) = (i + b, i - 1);
+                while r < m {
+                    annihilate(&mut a, r, k);
+                    k = r - 1;
+                    r += b;
+                }
+            }
+        }
+    }
+    let mut d: Vec<f64> = (0..m).map(|i| a[i * ld]).collect();
+    let mut e: Vec<f64> = (0..m)
+        .map(|i| if i + 1 < m { a[1 + i * ld] } else { 0.0 })
+        .collect();
+    tridiagonal_eigenvalues(&mut d, &mut e)?;
+    for v in &mut d {
+        *v *= scale;
+    }
+    d.sort_by(f64::total_cmp);
+    Some(d)
+}
+
+/// The eigenvalues (unordered, in `d`) of the symmetric tridiagonal matrix
+/// with diagonal `d` and off-diagonal `e` (`e[i]` couples `i` and `i + 1`;
+/// `e[n−1]` is ignored), entries of magnitude about 1 or less: implicit QL
+/// with Wilkinson shifts, values only.
+fn tridiagonal_eigenvalues(d: &mut [f64], e: &mut [f64]) -> Option<()> {
+    let n = d.len();
+    if n == 0 {
+        return Some(());
+    }
+    e[n - 1] = 0.0;
+    for l in 0..n {
+        let mut sweeps = 0;
+        loop {
+            let mut mm = l;
+            while mm + 1 < n {
+                let dd = d[mm].abs() + d[mm + 1].abs();
+                if e[mm].abs() <= f64::EPSILON * dd {
+                    break;
+                }
+                mm += 1;
+            }
+            if mm == l {
+                break;
+            }
+            sweeps += 1;
+            if sweeps > 60 {
+                return None;
+            }
+            let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
+            let mut r = g.hypot(1.0);
+            g = d[mm] - d[l] + e[l] / (g + r.copysign(g));
+            let (mut s, mut c, mut p) = (1.0f64, 1.0f64, 0.0f64);
+            let mut i = mm;
+            let mut deflated = false;
+            while i > l {
+                i -= 1;
+                let f = s * e[i];
+                let bb = c * e[i];
+                r = (f * f + g * g).sqrt();
+                e[i + 1] = r;
+                if r == 0.0 {
+                    d[i + 1] -= p;
+                    e[mm] = 0.0;
+                    deflated = true;
+                    break;
+                }
+                let inv = 1.0 / r;
+                s = f * inv;
+                c = g * inv;
+                g = d[i + 1] - p;
+                r = (d[i] - g) * s + 2.0 * c * bb;
+                p = s * r;
+                d[i + 1] = g + p;
+                g = c * r - bb;
+            }
+            if deflated {
+                continue;
+            }
+            d[l] -= p;
+            e[l] = g;
+            e[mm] = 0.0;
+        }
+    }
+    Some(())
+}
+
 /// The LU factors, with partial pivoting, of `T − θI` for a symmetric band
 /// `T` (LAPACK `gbtf2`'s layout: `kl = ku = b`, `2b` super-diagonals in `U`
 /// after the row interchanges, `ldab = 3b + 1`).
@@ -276,6 +435,27 @@ mod tests {
             })
             .sum::<f64>()
             .sqrt()
+    }
+
+    #[test]
+    fn band_eigenvalues_match_the_dense_ones() {
+        for (m, b, seed) in [(1, 3, 1), (2, 1, 2), (9, 1, 3), (40, 5, 4), (200, 8, 5), (33, 8, 6)] {
+            let (band, dense) = random_band(m, b, seed);
+            let want = dense_values(&dense, m);
+            let got = band_eigenvalues(&band, m, b).unwrap();
+            let norm = want.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let err = want.iter().zip(&got).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+            assert!(err <= 1e-13 * norm, "m {m} b {b}: error {err} of {norm}");
+        }
+        // Repeated eigenvalues: the direct sum of a matrix with itself.
+        let (band1, dense1) = random_band(25, 4, 9);
+        let mut band = band1.clone();
+        band.extend_from_slice(&band1);
+        let got = band_eigenvalues(&band, 50, 4).unwrap();
+        let one = dense_values(&dense1, 25);
+        for (i, v) in one.iter().enumerate() {
+            assert!((got[2 * i] - v).abs() < 1e-13 && (got[2 * i + 1] - v).abs() < 1e-13);
+        }
     }
 
     #[test]

@@ -25,10 +25,11 @@
 //! - The shift-invert products `M^{1/2} A⁻¹ M^{1/2} Q_j` solve the eight
 //!   columns of a block together, interleaved row by row (vectorised).
 //! - Rayleigh–Ritz on the block tridiagonal matrix (semi-bandwidth 8):
-//!   its eigenvalues by faer's dense self-adjoint eigen without vectors,
-//!   the eigenvectors of only the wanted ones by inverse iteration on the
-//!   band ([`crate::band`]; a dense eigendecomposition with all vectors
-//!   took twice as long), first when the basis holds `8/3 · want + 64`
+//!   its eigenvalues by a reduction of the band to tridiagonal form and
+//!   the QL algorithm, the eigenvectors of only the wanted ones by inverse
+//!   iteration on the band ([`crate::band`]; faer's dense
+//!   eigendecomposition with all vectors took 20 ms of a 120 ms call, its
+//!   eigenvalues alone 9 ms; these take 5 and 5), first when the basis holds `8/3 · want + 64`
 //!   vectors for the requested margin `want = k + max(10, k/5)` (where the
 //!   camel frames converge for k = 20, 50, 100, a block to spare), then at
 //!   basis sizes extrapolated from the growth of the converged count. A
@@ -55,7 +56,7 @@
 //! with scipy's `eigsh(−W, 100, M, sigma=−1e-6)` to a relative 3.5e-14;
 //! `eigenpairs(k = 100)` costs about 100 ms on this machine (384 Lanczos
 //! vectors, one Rayleigh–Ritz: solves ~16 ms, re-orthogonalisation ~42 ms,
-//! eigenvalues of the band ~9 ms, its wanted eigenvectors ~5 ms, Ritz
+//! eigenvalues of the band ~5 ms, its wanted eigenvectors ~5 ms, Ritz
 //! vectors ~14 ms, post-processing ~7 ms, factorisations and count check
 //! ~6 ms).
 //!
@@ -80,7 +81,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 use crate::SpectralError;
-use crate::band::InverseIteration;
+use crate::band::{InverseIteration, band_eigenvalues};
 use crate::cholesky::{Cholesky, Ldlt, Pattern, mass_plus_stiffness};
 
 /// The lowest `k` eigenpairs of `−W φ = λ M φ`.
@@ -418,23 +419,6 @@ fn sym_eig(a: &[f64], m: usize) -> Result<(Vec<f64>, Vec<f64>), SpectralError> {
     Ok((vals, vecs))
 }
 
-/// Eigenvalues (ascending) of the dense symmetric `m × m` column-major `a`.
-fn sym_eigenvalues(a: &[f64], m: usize) -> Result<Vec<f64>, SpectralError> {
-    let a = MatRef::from_column_major_slice(a, m, m);
-    let mut s = faer::diag::Diag::<f64>::zeros(m);
-    let par = Par::Seq;
-    let mut mem = MemBuffer::try_new(self_adjoint_evd_scratch::<f64>(
-        m,
-        ComputeEigenvectors::No,
-        par,
-        Default::default(),
-    ))
-    .map_err(|_| SpectralError::Factorization("out of memory in the dense eigensolver".into()))?;
-    self_adjoint_evd(a, s.as_mut(), None, par, MemStack::new(&mut mem), Default::default())
-        .map_err(|e| SpectralError::Factorization(format!("dense eigensolver failed: {e:?}")))?;
-    Ok((0..m).map(|i| s[i]).collect())
-}
-
 /// `dst (r×c) = op(a)·b` helpers on column-major slices.
 fn gemm_tn(dst: &mut [f64], a: &[f64], b: &[f64], n: usize, ca: usize, cb: usize) {
     // dst (ca×cb) = aᵀ (ca×n) · b (n×cb)
@@ -680,27 +664,8 @@ fn rayleigh_ritz(
 ) -> Result<RitzCheck, SpectralError> {
     let s = a_blocks.len();
     let m = s * b;
-    let mut t = vec![0.0; m * m];
-    for (j, aj) in a_blocks.iter().enumerate() {
-        for c in 0..b {
-            for r in 0..b {
-                t[(j * b + r) + (j * b + c) * m] = aj[r + c * b];
-            }
-        }
-        if j + 1 < s {
-            let bj = &b_blocks[j];
-            for c in 0..b {
-                for r in 0..b {
-                    // T[(j+1)b + r, j b + c] = B_j[r, c]
-                    t[((j + 1) * b + r) + (j * b + c) * m] = bj[r + c * b];
-                    t[(j * b + c) + ((j + 1) * b + r) * m] = bj[r + c * b];
-                }
-            }
-        }
-    }
-    // The eigenvalues (ascending) of the whole band, the eigenvectors of
+    // The band of T; its eigenvalues (ascending), and the eigenvectors of
     // only the wanted ones, largest θ (lowest λ) first, by inverse iteration.
-    let theta = sym_eigenvalues(&t, m)?;
     let mut band = vec![0.0; (b + 1) * m];
     for (j, aj) in a_blocks.iter().enumerate() {
         for c in 0..b {
@@ -718,6 +683,9 @@ fn rayleigh_ritz(
             }
         }
     }
+    let theta = band_eigenvalues(&band, m, b).ok_or_else(|| {
+        SpectralError::Factorization("the tridiagonal QL iteration did not converge".into())
+    })?;
     let t_norm = theta.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let mut inverse = InverseIteration::new(&band, m, b, t_norm);
     let blast = &b_blocks[s - 1];
