@@ -156,13 +156,8 @@ mod tests {
     fn agrees_with_the_brute_force_including_ties() {
         // Pseudo-random points on a sphere and a bump, plus an integer grid
         // (many exact ties, duplicated points) and queries on grid points.
-        let mut s = 7u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut rng = crate::fixtures::Lcg(7);
+        let mut rnd = || rng.next() * 2.0 - 1.0;
         let mut points: Vec<[f64; 3]> = (0..3000)
             .map(|_| {
                 let v = [rnd(), rnd(), rnd()];

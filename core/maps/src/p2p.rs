@@ -444,14 +444,11 @@ pub fn p2p_to_fm(
 mod tests {
     use super::*;
 
-    struct Lcg(u64);
+    /// Values in `[-1, 1)`.
+    struct Lcg(crate::fixtures::Lcg);
     impl Lcg {
         fn next(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+            self.0.next() * 2.0 - 1.0
         }
     }
 
@@ -474,7 +471,7 @@ mod tests {
 
     #[test]
     fn nearest_neighbors_agree_with_naive_f64_brute_force() {
-        let mut rng = Lcg(7);
+        let mut rng = Lcg(crate::fixtures::Lcg(7));
         for &(np, nq, d, offset) in &[
             (300usize, 257usize, 3usize, 0.0),
             (1000, 130, 20, 0.0),
@@ -506,7 +503,7 @@ mod tests {
             }
         }
         let nq = 50;
-        let mut rng = Lcg(3);
+        let mut rng = Lcg(crate::fixtures::Lcg(3));
         let queries: Vec<f64> = (0..nq * d)
             .map(|_| 1000.0 + 0.006 + 0.006 * rng.next())
             .collect();

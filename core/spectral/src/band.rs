@@ -1,15 +1,19 @@
-//! Selected eigenvectors of a symmetric band matrix by inverse iteration.
+//! The eigenvalues of a symmetric band matrix, and selected eigenvectors
+//! by inverse iteration.
 //!
 //! The block Lanczos of [`crate::eigen`] ends with a Rayleigh–Ritz step on
 //! its block tridiagonal matrix `T` (`m × m`, semi-bandwidth `b`), of which
 //! only the largest hundred or so eigenpairs are wanted. A dense
 //! eigendecomposition computes all `m` vectors; here the eigenvalues come
-//! from a dense values-only decomposition and each wanted vector from
-//! inverse iteration on the band (`O(m b²)` per vector), as LAPACK's
-//! `stein` does for tridiagonal matrices.
+//! from a reduction of the band to tridiagonal form ([`band_eigenvalues`],
+//! `O(m² b)`) and each wanted vector from inverse iteration on the band
+//! ([`InverseIteration`], `O(m b²)` per vector), as LAPACK's `stein` does
+//! for tridiagonal matrices.
 //!
 //! Storage: the lower band of `T`, `band[d + i·(b+1)] = T(i+d, i)` for
 //! `d = 0..=b` (entries past the last row are zero).
+
+use crate::vector::{Lcg, dot, norm};
 
 /// The eigenvalues, ascending, of the symmetric band matrix `band`
 /// (`m × m`, semi-bandwidth `b`, module doc): Schwarz's reduction to
@@ -18,8 +22,8 @@
 /// implicit QL algorithm with Wilkinson shifts on the tridiagonal matrix.
 /// Both steps are backward stable: every eigenvalue is within a small
 /// multiple of `ε ‖T‖`. `None` when an entry is not finite or the QL
-/// iteration does not converge
-/// (60 sweeps for one eigenvalue; not seen in practice).
+/// iteration does not converge (60 sweeps for one eigenvalue; not seen in
+/// practice).
 pub(crate) fn band_eigenvalues(band: &[f64], m: usize, b: usize) -> Option<Vec<f64>> {
     // The lower band with room for one bulge, `A(i, k) = a[(i − k) + k·ld]`
     // for `0 ≤ i − k ≤ b + 1` (small enough to stay in the L1 cache).
@@ -173,7 +177,7 @@ fn tridiagonal_eigenvalues(d: &mut [f64], e: &mut [f64]) -> Option<()> {
 /// The LU factors, with partial pivoting, of `T − θI` for a symmetric band
 /// `T` (LAPACK `gbtf2`'s layout: `kl = ku = b`, `2b` super-diagonals in `U`
 /// after the row interchanges, `ldab = 3b + 1`).
-pub(crate) struct ShiftedBandLu {
+struct ShiftedBandLu {
     m: usize,
     b: usize,
     /// `T` itself in the factor's layout, copied before each factorisation.
@@ -185,7 +189,7 @@ pub(crate) struct ShiftedBandLu {
 impl ShiftedBandLu {
     /// A workspace for the `m × m` band `band` (module doc) of
     /// semi-bandwidth `b`.
-    pub(crate) fn new(band: &[f64], m: usize, b: usize) -> Self {
+    fn new(band: &[f64], m: usize, b: usize) -> Self {
         let ldab = 3 * b + 1;
         let kv = 2 * b;
         let mut base = vec![0.0; ldab * m];
@@ -212,7 +216,7 @@ impl ShiftedBandLu {
     /// Factors `T − θI`. A pivot of magnitude below `tiny` is replaced by
     /// `±tiny`, so that `θ` may be an eigenvalue (then the solves amplify
     /// its eigenvector, which is the point).
-    pub(crate) fn factor(&mut self, theta: f64, tiny: f64) {
+    fn factor(&mut self, theta: f64, tiny: f64) {
         let (m, b) = (self.m, self.b);
         let ldab = 3 * b + 1;
         let kv = 2 * b;
@@ -271,7 +275,7 @@ impl ShiftedBandLu {
     }
 
     /// Solves `(T − θI) x = y` in place with the last factors.
-    pub(crate) fn solve(&self, x: &mut [f64]) {
+    fn solve(&self, x: &mut [f64]) {
         let (m, b) = (self.m, self.b);
         let ldab = 3 * b + 1;
         let kv = 2 * b;
@@ -322,7 +326,8 @@ pub(crate) struct InverseIteration {
     /// Vectors found so far (`m` each) with their eigenvalues.
     found: Vec<f64>,
     thetas: Vec<f64>,
-    seed: u64,
+    /// The start vectors' generator.
+    rng: Lcg,
 }
 
 impl InverseIteration {
@@ -337,7 +342,7 @@ impl InverseIteration {
             cluster_gap: 1e-6 * norm,
             found: Vec::new(),
             thetas: Vec::new(),
-            seed: 0x1D7E_75E0_0000_0001,
+            rng: Lcg(0x1D7E_75E0_0000_0001),
         }
     }
 
@@ -348,15 +353,7 @@ impl InverseIteration {
     pub(crate) fn vector(&mut self, theta: f64) -> &[f64] {
         let m = self.m;
         self.lu.factor(theta, self.tiny);
-        let mut x: Vec<f64> = (0..m)
-            .map(|_| {
-                self.seed = self
-                    .seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((self.seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-            })
-            .collect();
+        let mut x: Vec<f64> = (0..m).map(|_| self.rng.next()).collect();
         // The cluster: the trailing found vectors within the gap.
         let mut c0 = self.thetas.len();
         while c0 > 0 && (self.thetas[c0 - 1] - theta).abs() <= self.cluster_gap {
@@ -366,13 +363,13 @@ impl InverseIteration {
             self.lu.solve(&mut x);
             for _pass in 0..2 {
                 for v in self.found[c0 * m..].chunks_exact(m) {
-                    let d: f64 = v.iter().zip(&x).map(|(a, b)| a * b).sum();
+                    let d = dot(v, &x);
                     for (xi, vi) in x.iter_mut().zip(v) {
                         *xi -= d * vi;
                     }
                 }
             }
-            let nrm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let nrm = norm(&x);
             if nrm > 0.0 && nrm.is_finite() {
                 for v in &mut x {
                     *v /= nrm;
@@ -395,22 +392,15 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
 
-    fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-    }
-
     /// A random symmetric band matrix: (band, dense column-major).
     fn random_band(m: usize, b: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
-        let mut s = seed;
+        let mut rng = Lcg(seed);
         let mut band = vec![0.0; (b + 1) * m];
         let mut dense = vec![0.0; m * m];
         for i in 0..m {
             for d in 0..=b {
                 if i + d < m {
-                    let v = lcg(&mut s) + if d == 0 { 3.0 * (i as f64) / m as f64 } else { 0.0 };
+                    let v = rng.next() + if d == 0 { 3.0 * (i as f64) / m as f64 } else { 0.0 };
                     band[d + i * (b + 1)] = v;
                     dense[(i + d) + i * m] = v;
                     dense[i + (i + d) * m] = v;

@@ -82,6 +82,7 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 use crate::SpectralError;
 use crate::band::{InverseIteration, band_eigenvalues};
+use crate::vector::{Lcg, dot, norm};
 use crate::cholesky::{Cholesky, Ldlt, Pattern, mass_plus_stiffness};
 
 /// The lowest `k` eigenpairs of `−W φ = λ M φ`.
@@ -328,36 +329,6 @@ impl<'a> Context<'a> {
     }
 }
 
-/// A deterministic uniform generator in `[-0.5, 0.5)` (64-bit LCG, top bits).
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-    }
-}
-
-/// `aᵀb` with eight interleaved partial sums (vectorisable, and a fixed
-/// summation order, so bit-reproducible).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let len = a.len().min(b.len());
-    let (a, b) = (&a[..len], &b[..len]);
-    let mut acc = [0.0f64; 8];
-    let ac = a.chunks_exact(8);
-    let bc = b.chunks_exact(8);
-    let (ra, rb) = (ac.remainder(), bc.remainder());
-    for (x, y) in ac.zip(bc) {
-        for l in 0..8 {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
-    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
-}
-
 /// `u −= Q H` with `H = Qᵀ u` (`Q`: the `m` columns of `q`, `u`: `n × b`),
 /// by chunks of [`ORTH_CHUNK`] columns of `Q` (block classical Gram–Schmidt,
 /// i.e. a block modified Gram–Schmidt over the chunks): each chunk is read
@@ -381,10 +352,6 @@ fn project_out(q: &[f64], m: usize, u: &mut [f64], b: usize, n: usize, h: &mut [
 
 /// Columns of `Q` per chunk of [`project_out`] (`32 · 5000` doubles fit in L2).
 const ORTH_CHUNK: usize = 32;
-
-fn norm(a: &[f64]) -> f64 {
-    dot(a, a).sqrt()
-}
 
 /// Dense symmetric eigendecomposition of the `m × m` column-major `a`:
 /// ascending eigenvalues and column-major eigenvectors.

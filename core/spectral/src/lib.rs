@@ -31,6 +31,7 @@ mod band;
 mod cholesky;
 mod dissection;
 mod eigen;
+mod vector;
 
 pub use cholesky::{Cholesky, RoundedCholesky, mass_plus_stiffness};
 pub use eigen::{EigenOptions, Eigenpairs, count_below, eigenpairs, eigenpairs_of};
