@@ -616,7 +616,8 @@ type RitzCheck = (bool, Option<(Vec<f64>, usize)>, usize);
 
 /// Rayleigh–Ritz on the current block tridiagonal matrix. Returns whether
 /// the lowest `need` are converged and, if so, the φ-space Ritz vectors of
-/// all converged pairs among the lowest `want` (contiguous from the bottom).
+/// those pairs, extended through a cluster at their end and one beyond
+/// (within the lowest `want`, as far as they are converged).
 #[allow(clippy::too_many_arguments)]
 fn rayleigh_ritz(
     ctx: &Context<'_>,
@@ -656,8 +657,19 @@ fn rayleigh_ritz(
     let t_norm = theta.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let mut inverse = InverseIteration::new(&band, m, b, t_norm);
     let blast = &b_blocks[s - 1];
+    // The pairs to return: the lowest `need`, extended through any cluster
+    // (relative gaps ≤ 1e-3 in 1/θ = λ + σ) plus one beyond its gap, for
+    // the count check. The Ritz values decide it, so that only those
+    // vectors are computed; they are taken in order while converged.
+    let lam = |c: usize| 1.0 / theta[m - 1 - c];
+    let available = want.min(m);
+    let mut n_out = need.min(available);
+    while n_out < available && lam(n_out) - lam(n_out - 1) <= 1e-3 * lam(n_out) {
+        n_out += 1;
+    }
+    let target = (n_out + 1).min(available);
     let mut n_conv = 0usize;
-    for idx in (0..m).rev().take(want) {
+    for idx in (0..m).rev().take(target) {
         let th = theta[idx];
         let col = inverse.vector(th);
         let last = &col[(s - 1) * b..s * b];
@@ -678,14 +690,6 @@ fn rayleigh_ritz(
     if n_conv < need {
         return Ok((false, None, n_conv));
     }
-    // Only the lowest `need` pairs, extended through any cluster (relative
-    // gaps ≤ 1e-3 in 1/θ = λ + σ) plus one beyond its gap, for the count check.
-    let lam = |c: usize| 1.0 / theta[m - 1 - c];
-    let mut n_out = need;
-    while n_out < n_conv && lam(n_out) - lam(n_out - 1) <= 1e-3 * lam(n_out) {
-        n_out += 1;
-    }
-    let n_conv = (n_out + 1).min(n_conv);
     // Ritz vectors Y = Q_m S_sel, φ = M^{-1/2} y.
     let mut ssel = inverse.into_vectors();
     ssel.truncate(m * n_conv);
