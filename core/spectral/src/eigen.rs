@@ -329,22 +329,32 @@ impl<'a> Context<'a> {
     }
 }
 
-/// `u −= Q H` with `H = Qᵀ u` (`Q`: the `m` columns of `q`, `u`: `n × b`),
-/// by chunks of [`ORTH_CHUNK`] columns of `Q` (block classical Gram–Schmidt,
-/// i.e. a block modified Gram–Schmidt over the chunks): each chunk is read
-/// from memory once and reused from cache for its update. `h` (`m × b`,
-/// column-major) receives `H`.
-fn project_out(q: &[f64], m: usize, u: &mut [f64], b: usize, n: usize, h: &mut [f64]) {
-    let mut hc = vec![0.0; ORTH_CHUNK.min(m) * b];
+/// `u −= Q H` with `H = Qᵀ u` (`Q`: the first `cols` columns of `q`, `u`:
+/// `n × b`), by chunks of [`ORTH_CHUNK`] columns of `Q` (block classical
+/// Gram–Schmidt, i.e. a block modified Gram–Schmidt over the chunks): each
+/// chunk is read from memory once and reused from cache for its update.
+/// `h` (column-major, leading dimension `ld ≥ cols`) receives `H` in its
+/// first `cols` rows.
+#[allow(clippy::too_many_arguments)]
+fn project_out(
+    q: &[f64],
+    cols: usize,
+    u: &mut [f64],
+    b: usize,
+    n: usize,
+    h: &mut [f64],
+    ld: usize,
+) {
+    let mut hc = vec![0.0; ORTH_CHUNK.min(cols) * b];
     let mut c0 = 0;
-    while c0 < m {
-        let c1 = (c0 + ORTH_CHUNK).min(m);
+    while c0 < cols {
+        let c1 = (c0 + ORTH_CHUNK).min(cols);
         let w = c1 - c0;
         let qc = &q[c0 * n..c1 * n];
         gemm_tn(&mut hc[..w * b], qc, u, n, w, b);
         gemm_nn_sub(u, qc, &hc[..w * b], n, w, b);
         for c in 0..b {
-            h[c0 + c * m..c1 + c * m].copy_from_slice(&hc[c * w..(c + 1) * w]);
+            h[c0 + c * ld..c1 + c * ld].copy_from_slice(&hc[c * w..(c + 1) * w]);
         }
         c0 = c1;
     }
@@ -411,10 +421,12 @@ fn gemm_nn(dst: &mut [f64], a: &[f64], h: &[f64], n: usize, ca: usize, cb: usize
 }
 
 /// Orthogonalises the `b` columns of `u` (`n × b`) against the last two
-/// blocks of the `m` columns of `q`, then (when `full`) against all of them
-/// (one or two classical Gram–Schmidt passes), and then among themselves
-/// (column-by-column classical Gram–Schmidt, twice). Returns the `b × b`
-/// upper-triangular `R` with `u_in − Q H = U_out R`; vanishing columns are replaced by fresh
+/// blocks of the `m` columns of `q`, then (when `full`) against the older
+/// ones (in the first two steps against all), with a second classical
+/// Gram–Schmidt pass over all `m` when that cancelled much of a column, and
+/// then among themselves (column-by-column classical Gram–Schmidt, a second
+/// pass likewise). Returns the `b × b` upper-triangular `R` with
+/// `u_in − Q H = U_out R`; vanishing columns are replaced by fresh
 /// orthonormal ones with a zero column in `R`. `h` (`m × b`) receives the
 /// projections `H = Qᵀ u_in`.
 #[allow(clippy::too_many_arguments)]
@@ -441,15 +453,21 @@ fn orthonormalise(
         gemm_nn_sub(u, &q[l0 * n..m * n], &hl, n, ml, b);
         let before: Vec<f64> = u.chunks(n).map(norm).collect();
         let mut second = false;
+        if m <= 2 * b {
+            // The first steps: a second pass over the whole (short) basis.
+            project_out(q, m, u, b, n, h, m);
+        } else if full {
+            // The older blocks; the last two were just projected out.
+            project_out(q, l0, u, b, n, h, m);
+        }
         if full || m <= 2 * b {
-            project_out(q, m, u, b, n, h);
             // "Twice is enough" (Kahan–Parlett): a second pass only when the
             // first one cancelled much of some column.
             second = u.chunks(n).zip(&before).any(|(c, &nb)| norm(c) < 0.7 * nb);
         }
         if second {
             let mut h2 = vec![0.0; m * b];
-            project_out(q, m, u, b, n, &mut h2);
+            project_out(q, m, u, b, n, &mut h2, m);
             for (x, y) in h.iter_mut().zip(&h2) {
                 *x += y;
             }
@@ -467,7 +485,8 @@ fn orthonormalise(
         let before = norm(col);
         if j > 0 {
             // Classical Gram–Schmidt against the earlier columns of the
-            // block, twice (as BLAS-2 faer products).
+            // block (as BLAS-2 faer products), a second pass only when the
+            // first cancelled much of the column (Kahan–Parlett).
             let mut cbuf = [0.0f64; 64];
             let mut cvec;
             let c: &mut [f64] = if j <= 64 {
@@ -476,12 +495,18 @@ fn orthonormalise(
                 cvec = vec![0.0; j];
                 &mut cvec
             };
+            let mut reference = before;
             for _pass in 0..2 {
                 gemm_tn(c, &done[..j * n], col, n, j, 1);
                 gemm_nn_sub(col, &done[..j * n], c, n, j, 1);
                 for (i, ci) in c.iter().enumerate() {
                     r[i + j * b] += ci;
                 }
+                let now = norm(col);
+                if now >= 0.7 * reference {
+                    break;
+                }
+                reference = now;
             }
         }
         let after = norm(col);
