@@ -845,37 +845,49 @@ fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
     }
 }
 
-/// `y = W x` (`n` entries each).
-/// `W X` for the `c` columns of `x` (`n × c` column-major), one pass over
-/// `W` (rows of `X` gathered row-major). Each entry is the same sum, in the
-/// same order, as a row-by-row product of its column.
+/// `W X` for the `c` columns of `x` (`n × c` column-major), by groups of
+/// [`SPMM_LANES`] columns: each group is interleaved row by row (it fits
+/// in L2 on the camel frames) and one pass over `W` updates all its lanes
+/// per entry. Each entry is the same sum, in the same order, as a
+/// row-by-row product of its column.
 fn spmm(w: &CsrMatrix, x: &[f64], n: usize, c: usize) -> Vec<f64> {
-    let mut xt = vec![0.0; n * c];
-    for j in 0..c {
-        for i in 0..n {
-            xt[i * c + j] = x[i + n * j];
-        }
-    }
+    const L: usize = SPMM_LANES;
     let rp = w.row_ptr();
     let ci = w.col_idx();
     let va = w.values();
     let mut y = vec![0.0; n * c];
-    let mut acc = vec![0.0; c];
-    for i in 0..n {
-        acc.fill(0.0);
-        for (&j, &v) in ci[rp[i]..rp[i + 1]].iter().zip(&va[rp[i]..rp[i + 1]]) {
-            let xr = &xt[j as usize * c..(j as usize + 1) * c];
-            for (a, &xv) in acc.iter_mut().zip(xr) {
-                *a += v * xv;
+    let mut xt = vec![[0.0f64; L]; n];
+    let mut yt = vec![[0.0f64; L]; n];
+    let mut g0 = 0;
+    while g0 < c {
+        let lanes = L.min(c - g0);
+        for (l, col) in x[g0 * n..(g0 + lanes) * n].chunks(n).enumerate() {
+            for (row, &v) in xt.iter_mut().zip(col) {
+                row[l] = v;
             }
         }
-        for (j, &a) in acc.iter().enumerate() {
-            y[i + n * j] = a;
+        for (i, out) in yt.iter_mut().enumerate() {
+            let mut acc = [0.0f64; L];
+            for (&j, &v) in ci[rp[i]..rp[i + 1]].iter().zip(&va[rp[i]..rp[i + 1]]) {
+                let xr = &xt[j as usize];
+                for l in 0..L {
+                    acc[l] += v * xr[l];
+                }
+            }
+            *out = acc;
         }
+        for (l, col) in y[g0 * n..(g0 + lanes) * n].chunks_mut(n).enumerate() {
+            for (v, row) in col.iter_mut().zip(&yt) {
+                *v = row[l];
+            }
+        }
+        g0 += lanes;
     }
     y
 }
 
+/// Columns per group of [`spmm`].
+const SPMM_LANES: usize = 8;
 
 impl Eigenpairs {
     fn truncate(&mut self, k: usize) {
@@ -995,6 +1007,29 @@ fn canonical_cluster(block: &mut [f64], n: usize, c: usize) -> Vec<f64> {
 mod tests {
     use super::*;
     use dynmesh_mesh::shapes::icosphere;
+
+    #[test]
+    fn spmm_is_the_row_by_row_product() {
+        let mesh = icosphere(2, 1.0);
+        let (w, _) = laplacian_and_mass(&mesh);
+        let n = w.n_rows();
+        let mut rng = Lcg(7);
+        // Fewer columns than a group, a whole group, and a ragged last group.
+        for c in [1usize, 3, SPMM_LANES, 2 * SPMM_LANES + 3] {
+            let x: Vec<f64> = (0..n * c).map(|_| rng.next()).collect();
+            let y = spmm(&w, &x, n, c);
+            for (xc, yc) in x.chunks(n).zip(y.chunks(n)) {
+                for (i, &yi) in yc.iter().enumerate() {
+                    let (cols, vals) = w.row(i);
+                    let mut s = 0.0;
+                    for (&j, &v) in cols.iter().zip(vals) {
+                        s += v * xc[j as usize];
+                    }
+                    assert_eq!(yi.to_bits(), s.to_bits(), "row {i} of {c} columns");
+                }
+            }
+        }
+    }
 
     #[test]
     fn argmax_ties_go_to_lowest_index() {
