@@ -360,7 +360,9 @@ fn project_out(
     }
 }
 
-/// Columns of `Q` per chunk of [`project_out`] (`32 · 5000` doubles fit in L2).
+/// Columns of `Q` per chunk of [`project_out`] (on a camel frame
+/// `32 · 5,000` doubles, 1.3 MB: the update rereads the chunk from the L3
+/// cache, not from memory).
 const ORTH_CHUNK: usize = 32;
 
 /// Dense symmetric eigendecomposition of the `m × m` column-major `a`:
@@ -846,9 +848,9 @@ fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
 }
 
 /// `W X` for the `c` columns of `x` (`n × c` column-major), by groups of
-/// [`SPMM_LANES`] columns: each group is interleaved row by row (it fits
-/// in L2 on the camel frames) and one pass over `W` updates all its lanes
-/// per entry. Each entry is the same sum, in the same order, as a
+/// [`SPMM_LANES`] columns: each group is interleaved row by row (320 KB on
+/// a camel frame, which stays in L2 while it is gathered from) and one
+/// pass over `W` updates all its lanes per entry. Each entry is the same sum, in the same order, as a
 /// row-by-row product of its column.
 fn spmm(w: &CsrMatrix, x: &[f64], n: usize, c: usize) -> Vec<f64> {
     const L: usize = SPMM_LANES;
