@@ -399,12 +399,26 @@ fn sym_eig(a: &[f64], m: usize) -> Result<(Vec<f64>, Vec<f64>), SpectralError> {
 }
 
 /// `dst (r×c) = op(a)·b` helpers on column-major slices.
+///
+/// `dst (ca×cb) = aᵀ b`, computed as `dstᵀ = bᵀ a` and transposed: faer
+/// packs a transposed left operand before multiplying, and in the
+/// re-orthogonalisation `a` is a chunk of the basis (`n × 32`, 1.3 MB on a
+/// camel frame) while `b` is the block (`n × 8`); packing `bᵀ` instead
+/// moves a quarter of the bytes (the packing of `aᵀ` was a tenth of a
+/// camel call; 3–4 ms saved of about 90).
 fn gemm_tn(dst: &mut [f64], a: &[f64], b: &[f64], n: usize, ca: usize, cb: usize) {
-    // dst (ca×cb) = aᵀ (ca×n) · b (n×cb)
-    let a = MatRef::from_column_major_slice(a, n, ca);
-    let b = MatRef::from_column_major_slice(b, n, cb);
-    let d = MatMut::from_column_major_slice_mut(dst, ca, cb);
-    matmul(d, Accum::Replace, a.transpose(), b, 1.0, Par::Seq);
+    let mut t = vec![0.0; ca * cb];
+    {
+        let a = MatRef::from_column_major_slice(a, n, ca);
+        let b = MatRef::from_column_major_slice(b, n, cb);
+        let d = MatMut::from_column_major_slice_mut(&mut t, cb, ca);
+        matmul(d, Accum::Replace, b.transpose(), a, 1.0, Par::Seq);
+    }
+    for i in 0..ca {
+        for j in 0..cb {
+            dst[i + j * ca] = t[j + i * cb];
+        }
+    }
 }
 
 fn gemm_nn_sub(dst: &mut [f64], a: &[f64], h: &[f64], n: usize, ca: usize, cb: usize) {
