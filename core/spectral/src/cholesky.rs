@@ -656,46 +656,78 @@ impl Cholesky {
 }
 
 impl Cholesky {
+    /// The factor's fill-reducing ordering: row `k` of the factored system
+    /// is row `order[k]` of `A` (`None`: the identity).
+    pub(crate) fn ordering(&self) -> Option<&[u32]> {
+        self.pattern.symbolic.perm().map(|p| p.arrays().0)
+    }
+
     /// `X = D A⁻¹ D B` for the `m` columns of `b` (`n × m`, column-major,
-    /// overwritten), `D = diag(scale)`: the shift-invert operator of the
-    /// Lanczos solver. The columns are solved eight at a time, interleaved
-    /// row by row (`x[i·8 + c]`), so that every factor entry updates eight
-    /// contiguous values (vectorised); the arithmetic per column is the
+    /// overwritten), `D = diag(scale)`, with the rows of `b` and `scale` in
+    /// the factor's ordering ([`Cholesky::ordering`]): the shift-invert
+    /// operator of the Lanczos solver, whose vectors live in that ordering.
+    /// The columns are solved eight at a time, interleaved row by row
+    /// (`x[i·8 + c]`), so that every factor entry updates eight contiguous
+    /// values (vectorised); interleaving rows already in order reads the
+    /// columns in order (permuting while interleaving touched eight
+    /// scattered cache lines per row). The arithmetic per column is the
     /// same as in [`Cholesky::solve_many`] up to the summation order of the
     /// backward substitution. Deterministic.
-    pub(crate) fn solve_scaled_block(&self, b: &mut [f64], m: usize, scale: &[f64]) {
+    pub(crate) fn solve_scaled_block_ordered(&self, b: &mut [f64], m: usize, scale: &[f64]) {
         const W: usize = 8;
         let n = self.pattern.n;
-        assert_eq!(b.len(), n * m, "solve_scaled_block: b must hold n·m values");
+        assert_eq!(b.len(), n * m, "solve_scaled_block_ordered: b must hold n·m values");
         assert_eq!(
             scale.len(),
             n,
-            "solve_scaled_block: scale must hold n values"
+            "solve_scaled_block_ordered: scale must hold n values"
         );
         let (SymbolicCholeskyRaw::Simplicial(sym), None) = (self.pattern.symbolic.raw(), &self.pattern.supernodal) else {
-            // A supernodal factor (not used by the eigensolver): the generic path.
-            for col in b.chunks_mut(n) {
-                for (x, s) in col.iter_mut().zip(scale) {
+            // A supernodal factor (not used by the eigensolver): the generic
+            // path, in the original ordering.
+            let order = self.ordering();
+            let mut natural = vec![0.0; n * m];
+            let mut natural_scale = vec![0.0; n];
+            match order {
+                Some(o) => {
+                    for (k, &r) in o.iter().enumerate() {
+                        natural_scale[r as usize] = scale[k];
+                        for c in 0..m {
+                            natural[r as usize + c * n] = b[k + c * n];
+                        }
+                    }
+                }
+                None => {
+                    natural.copy_from_slice(b);
+                    natural_scale.copy_from_slice(scale);
+                }
+            }
+            for col in natural.chunks_mut(n) {
+                for (x, s) in col.iter_mut().zip(&natural_scale) {
                     *x *= s;
                 }
             }
-            self.solve_many(b, m);
-            for col in b.chunks_mut(n) {
-                for (x, s) in col.iter_mut().zip(scale) {
+            self.solve_many(&mut natural, m);
+            for col in natural.chunks_mut(n) {
+                for (x, s) in col.iter_mut().zip(&natural_scale) {
                     *x *= s;
                 }
+            }
+            match order {
+                Some(o) => {
+                    for (k, &r) in o.iter().enumerate() {
+                        for c in 0..m {
+                            b[k + c * n] = natural[r as usize + c * n];
+                        }
+                    }
+                }
+                None => b.copy_from_slice(&natural),
             }
             return;
         };
         let cp = sym.col_ptr();
         let ri = sym.row_idx();
         let lv = &self.values;
-        let perm = self.pattern.symbolic.perm();
-        // Row i of the permuted system is row fwd[i] of the original one.
-        let fwd: Vec<usize> = match perm {
-            Some(p) => p.arrays().0.iter().map(|&i| i as usize).collect(),
-            None => (0..n).collect(),
-        };
         let mut x = vec![[0.0f64; W]; n];
         faer::traits::pulp::Arch::new().dispatch(BlockSolve {
             b,
@@ -705,7 +737,6 @@ impl Cholesky {
             cp,
             ri,
             lv,
-            fwd: &fwd,
             x: &mut x,
         });
     }
@@ -1253,7 +1284,7 @@ impl<const W: usize, V: Entry> faer::traits::pulp::WithSimd for LanesSolve<'_, W
     }
 }
 
-/// The interleaved substitutions of [`Cholesky::solve_scaled_block`], run
+/// The interleaved substitutions of [`Cholesky::solve_scaled_block_ordered`], run
 /// under the best SIMD instruction set of the machine (runtime dispatch).
 struct BlockSolve<'a> {
     b: &'a mut [f64],
@@ -1263,7 +1294,6 @@ struct BlockSolve<'a> {
     cp: &'a [u32],
     ri: &'a [u32],
     lv: &'a [f64],
-    fwd: &'a [usize],
     x: &'a mut [[f64; 8]],
 }
 
@@ -1281,25 +1311,20 @@ impl faer::traits::pulp::WithSimd for BlockSolve<'_> {
             cp,
             ri,
             lv,
-            fwd,
             x,
         } = self;
         for g0 in (0..m).step_by(W) {
             let gw = (m - g0).min(W);
-            for (i, xi) in x.iter_mut().enumerate() {
-                let r = fwd[i];
-                let s = scale[r];
+            for (i, (xi, &s)) in x.iter_mut().zip(scale).enumerate() {
                 *xi = [0.0; W];
                 for c in 0..gw {
-                    xi[c] = b[r + (g0 + c) * n] * s;
+                    xi[c] = b[i + (g0 + c) * n] * s;
                 }
             }
             substitute_lanes::<W, f64>(cp, ri, lv, x);
-            for (i, xi) in x.iter().enumerate() {
-                let r = fwd[i];
-                let s = scale[r];
+            for (i, (xi, &s)) in x.iter().zip(scale).enumerate() {
                 for c in 0..gw {
-                    b[r + (g0 + c) * n] = xi[c] * s;
+                    b[i + (g0 + c) * n] = xi[c] * s;
                 }
             }
         }
@@ -1612,30 +1637,49 @@ mod tests {
     }
 
     #[test]
-    fn solve_scaled_block_matches_solve_many() {
-        let a = spd_matrix();
+    fn solve_scaled_block_ordered_matches_solve_many() {
+        // The simplicial factor (the eigensolver's) and a supernodal one
+        // (the generic path), both with a non-trivial ordering.
+        let mesh = icosphere(4, 1.0);
+        let w = cotan_laplacian(&mesh);
+        let mass = vertex_areas(&mesh);
+        let a = mass_plus_stiffness(&w, &mass, 1.0, -0.1);
         let n = a.n_rows();
-        let chol = Cholesky::factor(&a).unwrap();
-        let scale: Vec<f64> = (0..n).map(|i| 0.5 + (i % 7) as f64 * 0.25).collect();
-        for m in [1usize, 3, 8, 11, 16] {
-            let b = rhs(n * m, 7 + m as u64);
-            let mut x = b.clone();
-            chol.solve_scaled_block(&mut x, m, &scale);
-            let mut y = b.clone();
-            for col in y.chunks_mut(n) {
-                for (v, s) in col.iter_mut().zip(&scale) {
-                    *v *= s;
+        let two_way = Cholesky::factor_two_way(&a).unwrap();
+        assert!(two_way.is_two_way());
+        for chol in [Cholesky::factor(&a).unwrap(), two_way] {
+            let order: Vec<usize> = chol.ordering().unwrap().iter().map(|&i| i as usize).collect();
+            assert!(order.iter().enumerate().any(|(k, &r)| k != r));
+            let scale: Vec<f64> = (0..n).map(|i| 0.5 + (i % 7) as f64 * 0.25).collect();
+            let scale_ordered: Vec<f64> = order.iter().map(|&r| scale[r]).collect();
+            for m in [1usize, 3, 8, 11, 16] {
+                let b = rhs(n * m, 7 + m as u64);
+                let mut x = vec![0.0; n * m];
+                for c in 0..m {
+                    for (k, &r) in order.iter().enumerate() {
+                        x[k + c * n] = b[r + c * n];
+                    }
                 }
-            }
-            chol.solve_many(&mut y, m);
-            for col in y.chunks_mut(n) {
-                for (v, s) in col.iter_mut().zip(&scale) {
-                    *v *= s;
+                chol.solve_scaled_block_ordered(&mut x, m, &scale_ordered);
+                let mut y = b.clone();
+                for col in y.chunks_mut(n) {
+                    for (v, s) in col.iter_mut().zip(&scale) {
+                        *v *= s;
+                    }
                 }
-            }
-            let ymax = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            for (p, q) in x.iter().zip(&y) {
-                assert!((p - q).abs() <= 1e-13 * ymax, "{p} vs {q} (m = {m})");
+                chol.solve_many(&mut y, m);
+                for col in y.chunks_mut(n) {
+                    for (v, s) in col.iter_mut().zip(&scale) {
+                        *v *= s;
+                    }
+                }
+                let ymax = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                for c in 0..m {
+                    for (k, &r) in order.iter().enumerate() {
+                        let (p, q) = (x[k + c * n], y[r + c * n]);
+                        assert!((p - q).abs() <= 1e-13 * ymax, "{p} vs {q} (m = {m})");
+                    }
+                }
             }
         }
     }

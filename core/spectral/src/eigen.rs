@@ -584,6 +584,20 @@ fn solve_once(
         return dense_solve(ctx, want);
     }
     let mut rng = Lcg(opts.seed);
+    // The Lanczos vectors live in the factor's ordering (every step but
+    // the solves is invariant under a permutation of the rows), so that
+    // the solves read and write them in order; the Ritz vectors are put
+    // back in the mesh's order at the end.
+    let order: Vec<usize> = match chol.ordering() {
+        Some(o) => o.iter().map(|&i| i as usize).collect(),
+        None => (0..n).collect(),
+    };
+    let sqrt_m: Vec<f64> = order.iter().map(|&r| ctx.sqrt_m[r]).collect();
+    let inv_sqrt_m: Vec<f64> = order.iter().map(|&r| ctx.inv_sqrt_m[r]).collect();
+    let ordered = Ordered {
+        order: &order,
+        inv_sqrt_m: &inv_sqrt_m,
+    };
     // Rayleigh–Ritz checks: the first once the basis holds `8/3 · want + 64`
     // vectors (where the camel frames of scene 1 converge for k = 20, 50
     // and 100, with a block to spare), then by linear extrapolation of the
@@ -595,7 +609,15 @@ fn solve_once(
     // heap by the next call.
     let columns_by = |check: usize| (check + 1).saturating_mul(b).min(max_m + b);
     let mut q: Vec<f64> = Vec::with_capacity(n * columns_by(next_check));
-    let mut u: Vec<f64> = (0..n * b).map(|_| rng.next()).collect();
+    // The start block is drawn in the mesh's order (the same numbers as
+    // before the reordering) and then permuted.
+    let drawn: Vec<f64> = (0..n * b).map(|_| rng.next()).collect();
+    let mut u = vec![0.0; n * b];
+    for (col, src) in u.chunks_mut(n).zip(drawn.chunks(n)) {
+        for (x, &r) in col.iter_mut().zip(&order) {
+            *x = src[r];
+        }
+    }
     let mut h = vec![0.0; 0];
     orthonormalise(&q, 0, &mut u, b, n, &mut h, &mut rng, true);
     q.extend_from_slice(&u);
@@ -609,7 +631,7 @@ fn solve_once(
         let j0 = m - b;
         // U = T Q_j = M^{1/2} A^{-1} M^{1/2} Q_j
         u.copy_from_slice(&q[j0 * n..m * n]);
-        chol.solve_scaled_block(&mut u, b, &ctx.sqrt_m);
+        chol.solve_scaled_block_ordered(&mut u, b, &sqrt_m);
         h.resize(m * b, 0.0);
         let r = orthonormalise(&q, m, &mut u, b, n, &mut h, &mut rng, steps % 2 == 1);
         // A_j = symmetric part of the projection on Q_j.
@@ -626,7 +648,7 @@ fn solve_once(
         let m_done = a_blocks.len() * b;
         if steps >= next_check || m_done + b > max_m {
             let (conv, vecs, n_conv) =
-                rayleigh_ritz(ctx, &q, &a_blocks, &b_blocks, b, n, need, want, opts.tol)?;
+                rayleigh_ritz(&ordered, &q, &a_blocks, &b_blocks, b, n, need, want, opts.tol)?;
             if let (true, Some((phi, n_found))) = (conv, vecs) {
                 return Ok((phi, n_found));
             }
@@ -652,6 +674,13 @@ fn solve_once(
     }
 }
 
+/// The factor's ordering of the Lanczos vectors' rows (row `k` is vertex
+/// `order[k]`) and `M^{-1/2}` in that ordering.
+struct Ordered<'a> {
+    order: &'a [usize],
+    inv_sqrt_m: &'a [f64],
+}
+
 /// `(converged, Some((Φ, n_conv)) when converged, n_conv)`.
 type RitzCheck = (bool, Option<(Vec<f64>, usize)>, usize);
 
@@ -661,7 +690,7 @@ type RitzCheck = (bool, Option<(Vec<f64>, usize)>, usize);
 /// (within the lowest `want`, as far as they are converged).
 #[allow(clippy::too_many_arguments)]
 fn rayleigh_ritz(
-    ctx: &Context<'_>,
+    ordered: &Ordered<'_>,
     q: &[f64],
     a_blocks: &[Vec<f64>],
     b_blocks: &[Vec<f64>],
@@ -731,14 +760,16 @@ fn rayleigh_ritz(
     if n_conv < need {
         return Ok((false, None, n_conv));
     }
-    // Ritz vectors Y = Q_m S_sel, φ = M^{-1/2} y.
+    // Ritz vectors Y = Q_m S_sel, φ = M^{-1/2} y, in the mesh's order.
     let mut ssel = inverse.into_vectors();
     ssel.truncate(m * n_conv);
     let mut phi = vec![0.0; n * n_conv];
     gemm_nn(&mut phi, &q[..n * m], &ssel, n, m, n_conv);
+    let mut y = vec![0.0; n];
     for col in phi.chunks_mut(n) {
-        for (x, s) in col.iter_mut().zip(&ctx.inv_sqrt_m) {
-            *x *= s;
+        y.copy_from_slice(col);
+        for ((&v, &s), &r) in y.iter().zip(ordered.inv_sqrt_m).zip(ordered.order) {
+            col[r] = v * s;
         }
     }
     Ok((true, Some((phi, n_conv)), n_conv))
