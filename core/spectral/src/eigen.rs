@@ -457,6 +457,9 @@ fn orthonormalise(
     full: bool,
 ) -> Vec<f64> {
     let original: Vec<f64> = u.chunks(n).map(norm).collect();
+    // The columns' norms once projected against `Q` (each column keeps
+    // them until its own turn in the Gram–Schmidt inside the block).
+    let mut projected = original.clone();
     h.fill(0.0);
     if m > 0 {
         // Local block three-term step first (the large components along the
@@ -468,6 +471,7 @@ fn orthonormalise(
         gemm_tn(&mut hl, &q[l0 * n..m * n], u, n, ml, b);
         gemm_nn_sub(u, &q[l0 * n..m * n], &hl, n, ml, b);
         let before: Vec<f64> = u.chunks(n).map(norm).collect();
+        projected.copy_from_slice(&before);
         let mut second = false;
         if m <= 2 * b {
             // The first steps: a second pass over the whole (short) basis.
@@ -479,13 +483,19 @@ fn orthonormalise(
         if full || m <= 2 * b {
             // "Twice is enough" (Kahan–Parlett): a second pass only when the
             // first one cancelled much of some column.
-            second = u.chunks(n).zip(&before).any(|(c, &nb)| norm(c) < 0.7 * nb);
+            for (p, c) in projected.iter_mut().zip(u.chunks(n)) {
+                *p = norm(c);
+            }
+            second = projected.iter().zip(&before).any(|(&p, &nb)| p < 0.7 * nb);
         }
         if second {
             let mut h2 = vec![0.0; m * b];
             project_out(q, m, u, b, n, &mut h2, m);
             for (x, y) in h.iter_mut().zip(&h2) {
                 *x += y;
+            }
+            for (p, c) in projected.iter_mut().zip(u.chunks(n)) {
+                *p = norm(c);
             }
         }
         for c in 0..b {
@@ -498,7 +508,8 @@ fn orthonormalise(
     for j in 0..b {
         let (done, rest) = u.split_at_mut(j * n);
         let col = &mut rest[..n];
-        let before = norm(col);
+        let before = projected[j];
+        let mut after = before;
         if j > 0 {
             // Classical Gram–Schmidt against the earlier columns of the
             // block (as BLAS-2 faer products), a second pass only when the
@@ -518,14 +529,13 @@ fn orthonormalise(
                 for (i, ci) in c.iter().enumerate() {
                     r[i + j * b] += ci;
                 }
-                let now = norm(col);
-                if now >= 0.7 * reference {
+                after = norm(col);
+                if after >= 0.7 * reference {
                     break;
                 }
-                reference = now;
+                reference = after;
             }
         }
-        let after = norm(col);
         if after > 1e-10 * before.max(original[j]) && after > 0.0 {
             r[j + j * b] = after;
             for x in col.iter_mut() {
