@@ -662,8 +662,8 @@ impl Cholesky {
         self.pattern.symbolic.perm().map(|p| p.arrays().0)
     }
 
-    /// `X = D A⁻¹ D B` for the `m` columns of `b` (`n × m`, column-major,
-    /// overwritten), `D = diag(scale)`, with the rows of `b` and `scale` in
+    /// `dst = D A⁻¹ D src` for `m` columns (`n × m`, column-major),
+    /// `D = diag(scale)`, with the rows of both and of `scale` in
     /// the factor's ordering ([`Cholesky::ordering`]): the shift-invert
     /// operator of the Lanczos solver, whose vectors live in that ordering.
     /// The columns are solved eight at a time, interleaved row by row
@@ -672,11 +672,21 @@ impl Cholesky {
     /// columns in order (permuting while interleaving touched eight
     /// scattered cache lines per row). The arithmetic per column is the
     /// same as in [`Cholesky::solve_many`] up to the summation order of the
-    /// backward substitution. Deterministic.
-    pub(crate) fn solve_scaled_block_ordered(&self, b: &mut [f64], m: usize, scale: &[f64]) {
-        const W: usize = 8;
+    /// backward substitution. Deterministic. `scratch` (resized to `n`)
+    /// holds the interleaved columns and is reused between calls.
+    pub(crate) fn solve_scaled_block_ordered(
+        &self,
+        src: &[f64],
+        dst: &mut [f64],
+        m: usize,
+        scale: &[f64],
+        scratch: &mut Vec<[f64; 8]>,
+    ) {
         let n = self.pattern.n;
-        assert_eq!(b.len(), n * m, "solve_scaled_block_ordered: b must hold n·m values");
+        assert!(
+            src.len() == n * m && dst.len() == n * m,
+            "solve_scaled_block_ordered: src and dst must hold n·m values"
+        );
         assert_eq!(
             scale.len(),
             n,
@@ -685,6 +695,8 @@ impl Cholesky {
         let (SymbolicCholeskyRaw::Simplicial(sym), None) = (self.pattern.symbolic.raw(), &self.pattern.supernodal) else {
             // A supernodal factor (not used by the eigensolver): the generic
             // path, in the original ordering.
+            dst.copy_from_slice(src);
+            let b = dst;
             let order = self.ordering();
             let mut natural = vec![0.0; n * m];
             let mut natural_scale = vec![0.0; n];
@@ -728,16 +740,17 @@ impl Cholesky {
         let cp = sym.col_ptr();
         let ri = sym.row_idx();
         let lv = &self.values;
-        let mut x = vec![[0.0f64; W]; n];
+        scratch.resize(n, [0.0; 8]);
         faer::traits::pulp::Arch::new().dispatch(BlockSolve {
-            b,
+            src,
+            dst,
             m,
             n,
             scale,
             cp,
             ri,
             lv,
-            x: &mut x,
+            x: &mut scratch[..],
         });
     }
 }
@@ -1287,7 +1300,8 @@ impl<const W: usize, V: Entry> faer::traits::pulp::WithSimd for LanesSolve<'_, W
 /// The interleaved substitutions of [`Cholesky::solve_scaled_block_ordered`], run
 /// under the best SIMD instruction set of the machine (runtime dispatch).
 struct BlockSolve<'a> {
-    b: &'a mut [f64],
+    src: &'a [f64],
+    dst: &'a mut [f64],
     m: usize,
     n: usize,
     scale: &'a [f64],
@@ -1304,7 +1318,8 @@ impl faer::traits::pulp::WithSimd for BlockSolve<'_> {
     fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) {
         const W: usize = 8;
         let BlockSolve {
-            b,
+            src,
+            dst,
             m,
             n,
             scale,
@@ -1318,13 +1333,13 @@ impl faer::traits::pulp::WithSimd for BlockSolve<'_> {
             for (i, (xi, &s)) in x.iter_mut().zip(scale).enumerate() {
                 *xi = [0.0; W];
                 for c in 0..gw {
-                    xi[c] = b[i + (g0 + c) * n] * s;
+                    xi[c] = src[i + (g0 + c) * n] * s;
                 }
             }
             substitute_lanes::<W, f64>(cp, ri, lv, x);
             for (i, (xi, &s)) in x.iter().zip(scale).enumerate() {
                 for c in 0..gw {
-                    b[i + (g0 + c) * n] = xi[c] * s;
+                    dst[i + (g0 + c) * n] = xi[c] * s;
                 }
             }
         }
@@ -1647,6 +1662,7 @@ mod tests {
         let n = a.n_rows();
         let two_way = Cholesky::factor_two_way(&a).unwrap();
         assert!(two_way.is_two_way());
+        let mut scratch = Vec::new();
         for chol in [Cholesky::factor(&a).unwrap(), two_way] {
             let order: Vec<usize> = chol.ordering().unwrap().iter().map(|&i| i as usize).collect();
             assert!(order.iter().enumerate().any(|(k, &r)| k != r));
@@ -1660,7 +1676,8 @@ mod tests {
                         x[k + c * n] = b[r + c * n];
                     }
                 }
-                chol.solve_scaled_block_ordered(&mut x, m, &scale_ordered);
+                let src = x.clone();
+                chol.solve_scaled_block_ordered(&src, &mut x, m, &scale_ordered, &mut scratch);
                 let mut y = b.clone();
                 for col in y.chunks_mut(n) {
                     for (v, s) in col.iter_mut().zip(&scale) {

@@ -636,14 +636,17 @@ fn solve_once(
     let mut b_blocks: Vec<Vec<f64>> = Vec::new();
     let mut steps = 0usize;
     let mut last_check: Option<(usize, usize)> = None;
+    let mut scratch = Vec::new();
     loop {
         let m = q.len() / n; // columns so far, the last block is Q_j
         let j0 = m - b;
-        // U = T Q_j = M^{1/2} A^{-1} M^{1/2} Q_j
-        u.copy_from_slice(&q[j0 * n..m * n]);
-        chol.solve_scaled_block_ordered(&mut u, b, &sqrt_m);
+        // U = T Q_j = M^{1/2} A^{-1} M^{1/2} Q_j, formed in place as the
+        // next block of the basis (within its reservation).
+        q.resize(n * (m + b), 0.0);
+        let (basis, u) = q.split_at_mut(m * n);
+        chol.solve_scaled_block_ordered(&basis[j0 * n..], u, b, &sqrt_m, &mut scratch);
         h.resize(m * b, 0.0);
-        let r = orthonormalise(&q, m, &mut u, b, n, &mut h, &mut rng, steps % 2 == 1);
+        let r = orthonormalise(basis, m, u, b, n, &mut h, &mut rng, steps % 2 == 1);
         // A_j = symmetric part of the projection on Q_j.
         let mut aj = vec![0.0; b * b];
         for c in 0..b {
@@ -653,7 +656,6 @@ fn solve_once(
         }
         a_blocks.push(aj);
         b_blocks.push(r);
-        q.extend_from_slice(&u);
         steps += 1;
         let m_done = a_blocks.len() * b;
         if steps >= next_check || m_done + b > max_m {
