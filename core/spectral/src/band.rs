@@ -213,9 +213,11 @@ impl ShiftedBandLu {
         }
     }
 
-    /// Factors `T − θI`. A pivot of magnitude below `tiny` is replaced by
+    /// Factors `T − θI` (inlined into [`InverseIteration::vector`]'s
+    /// dispatched body). A pivot of magnitude below `tiny` is replaced by
     /// `±tiny`, so that `θ` may be an eigenvalue (then the solves amplify
     /// its eigenvector, which is the point).
+    #[inline(always)]
     fn factor(&mut self, theta: f64, tiny: f64) {
         let (m, b) = (self.m, self.b);
         let ldab = 3 * b + 1;
@@ -275,6 +277,7 @@ impl ShiftedBandLu {
     }
 
     /// Solves `(T − θI) x = y` in place with the last factors.
+    #[inline(always)]
     fn solve(&self, x: &mut [f64]) {
         let (m, b) = (self.m, self.b);
         let ldab = 3 * b + 1;
@@ -350,7 +353,16 @@ impl InverseIteration {
     /// backward-stable method), orthogonal to the earlier vectors whose
     /// eigenvalues lie within `10⁻⁶ ‖T‖` of it. Asked in monotone order of
     /// `theta`, each such cluster is contiguous.
+    ///
+    /// Runs under the best SIMD instruction set of the machine (runtime
+    /// dispatch: the same operations in the same order, so the same bits).
     pub(crate) fn vector(&mut self, theta: f64) -> &[f64] {
+        faer::traits::pulp::Arch::new().dispatch(NextVector { it: self, theta });
+        &self.found[self.found.len() - self.m..]
+    }
+
+    #[inline(always)]
+    fn compute(&mut self, theta: f64) {
         let m = self.m;
         self.lu.factor(theta, self.tiny);
         let mut x: Vec<f64> = (0..m).map(|_| self.rng.next()).collect();
@@ -378,12 +390,26 @@ impl InverseIteration {
         }
         self.found.extend_from_slice(&x);
         self.thetas.push(theta);
-        &self.found[self.found.len() - m..]
     }
 
     /// The vectors found so far, `m` each, in the order asked.
     pub(crate) fn into_vectors(self) -> Vec<f64> {
         self.found
+    }
+}
+
+/// [`InverseIteration::vector`]'s body, dispatched.
+struct NextVector<'a> {
+    it: &'a mut InverseIteration,
+    theta: f64,
+}
+
+impl faer::traits::pulp::WithSimd for NextVector<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) {
+        self.it.compute(self.theta);
     }
 }
 

@@ -16,8 +16,29 @@ impl Lcg {
 }
 
 /// `aᵀb` with eight interleaved partial sums (vectorisable, and a fixed
-/// summation order, so bit-reproducible).
+/// summation order, so bit-reproducible), under the best SIMD instruction
+/// set of the machine (runtime dispatch: the same operations in the same
+/// order, four lanes wide with AVX2 instead of two, so the same bits).
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    faer::traits::pulp::Arch::new().dispatch(Dot { a, b })
+}
+
+struct Dot<'a> {
+    a: &'a [f64],
+    b: &'a [f64],
+}
+
+impl faer::traits::pulp::WithSimd for Dot<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) -> f64 {
+        dot_in_order(self.a, self.b)
+    }
+}
+
+#[inline(always)]
+fn dot_in_order(a: &[f64], b: &[f64]) -> f64 {
     let len = a.len().min(b.len());
     let (a, b) = (&a[..len], &b[..len]);
     let mut acc = [0.0f64; 8];
