@@ -82,7 +82,7 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 use crate::SpectralError;
 use crate::band::{InverseIteration, band_eigenvalues};
-use crate::vector::{Lcg, dot, norm};
+use crate::vector::{Lcg, dot, norm, sum_in_order};
 use crate::cholesky::{Cholesky, Ldlt, Pattern, mass_plus_stiffness};
 
 /// The lowest `k` eigenpairs of `−W φ = λ M φ`.
@@ -255,7 +255,11 @@ pub fn eigenpairs_of(
     let mut last_err = None;
     for _attempt in 0..3 {
         let (vecs, n_found) = solve_once(&ctx, &chol, k, block, opts)?;
-        let mut out = finish(&ctx, vecs, n_found);
+        let mut out = faer::traits::pulp::Arch::new().dispatch(Finish {
+            ctx: &ctx,
+            phi: vecs,
+            cnt: n_found,
+        });
         if opts.check_count {
             // First relative gap > 1e-3 at or above λ_{k−1}.
             let l = &out.values;
@@ -819,12 +823,31 @@ fn dense_solve(ctx: &Context<'_>, want: usize) -> Result<(Vec<f64>, usize), Spec
 }
 
 /// Rayleigh quotients, sorting, canonical bases, residuals.
+/// [`finish`] under the best SIMD instruction set of the machine (runtime
+/// dispatch: the same operations in the same order, so the same bits).
+struct Finish<'a, 'b> {
+    ctx: &'a Context<'b>,
+    phi: Vec<f64>,
+    cnt: usize,
+}
+
+impl faer::traits::pulp::WithSimd for Finish<'_, '_> {
+    type Output = Eigenpairs;
+
+    #[inline(always)]
+    fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) -> Eigenpairs {
+        finish(self.ctx, self.phi, self.cnt)
+    }
+}
+
+#[inline(always)]
 fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
     let n = ctx.mass.len();
     // WΦ once; it is rotated / flipped along with Φ below (W(ΦG) = (WΦ)G).
     let mut wphi = spmm(ctx.w, &phi, n, cnt);
+    let mass = ctx.mass;
     let rq = |v: &[f64], wv: &[f64]| -> f64 {
-        let den: f64 = v.iter().zip(ctx.mass).map(|(x, m)| x * x * m).sum();
+        let den = sum_in_order(n, |i| v[i] * v[i] * mass[i]);
         -dot(v, wv) / den
     };
     let values: Vec<f64> = phi
@@ -883,14 +906,12 @@ fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
             let v = &phi[c * n..(c + 1) * n];
             let wv = &wphi[c * n..(c + 1) * n];
             let lam = values[c];
-            let mut r2 = 0.0;
-            let mut vm = 0.0;
-            for i in 0..n {
-                let r = wv[i] + lam * ctx.mass[i] * v[i];
-                let s = r * ctx.inv_sqrt_m[i];
-                r2 += s * s;
-                vm += v[i] * v[i] * ctx.mass[i];
-            }
+            let isq = &ctx.inv_sqrt_m;
+            let r2 = sum_in_order(n, |i| {
+                let s = (wv[i] + lam * mass[i] * v[i]) * isq[i];
+                s * s
+            });
+            let vm = sum_in_order(n, |i| v[i] * v[i] * mass[i]);
             r2.sqrt() / ((ctx.k_norm + lam.abs()) * vm.sqrt())
         })
         .collect();
@@ -909,6 +930,7 @@ fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
 /// a camel frame, which stays in L2 while it is gathered from) and one
 /// pass over `W` updates all its lanes per entry. Each entry is the same sum, in the same order, as a
 /// row-by-row product of its column.
+#[inline(always)]
 fn spmm(w: &CsrMatrix, x: &[f64], n: usize, c: usize) -> Vec<f64> {
     const L: usize = SPMM_LANES;
     let rp = w.row_ptr();

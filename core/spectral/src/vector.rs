@@ -58,3 +58,35 @@ fn dot_in_order(a: &[f64], b: &[f64]) -> f64 {
 pub(crate) fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
+
+/// `Σ f(i)` for `i < len` with eight interleaved partial sums, combined as
+/// in [`dot`] (a fixed order, so bit-reproducible). Inlined, so that it is
+/// vectorised under a caller's SIMD dispatch.
+#[inline(always)]
+pub(crate) fn sum_in_order(len: usize, f: impl Fn(usize) -> f64) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let full = len / 8 * 8;
+    for base in (0..full).step_by(8) {
+        for (l, a) in acc.iter_mut().enumerate() {
+            *a += f(base + l);
+        }
+    }
+    let tail: f64 = (full..len).map(&f).sum();
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sum_in_order_is_the_dot_products_order() {
+        let mut rng = Lcg(11);
+        for len in [0usize, 1, 5, 8, 13, 100, 1001] {
+            let a: Vec<f64> = (0..len).map(|_| rng.next()).collect();
+            let b: Vec<f64> = (0..len).map(|_| rng.next()).collect();
+            let s = sum_in_order(len, |i| a[i] * b[i]);
+            assert_eq!(s.to_bits(), dot(&a, &b).to_bits(), "length {len}");
+        }
+    }
+}
