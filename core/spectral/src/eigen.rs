@@ -980,17 +980,32 @@ impl Eigenpairs {
 }
 
 /// Index of the largest `|v_i|`, ties within a relative `1e-6` to the lowest index.
+#[inline(always)]
 fn argmax_abs(v: &[f64]) -> usize {
-    let mx = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    // The largest magnitude by eight partial maxima (a maximum does not
+    // depend on the order it is taken in).
+    let mut part = [0.0f64; 8];
+    let chunks = v.chunks_exact(8);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for (p, x) in part.iter_mut().zip(c) {
+            *p = p.max(x.abs());
+        }
+    }
+    let mx = tail
+        .iter()
+        .fold(part.iter().fold(0.0f64, |a, &p| a.max(p)), |a, x| a.max(x.abs()));
     v.iter()
         .position(|x| x.abs() >= mx * (1.0 - 1e-6))
         .unwrap_or(0)
 }
 
 /// Applies the sign rule to a simple eigenvector; returns whether it flipped.
+#[inline(always)]
 fn fix_sign(v: &mut [f64], mass: &[f64]) -> bool {
-    let s: f64 = v.iter().zip(mass).map(|(x, m)| x * m).sum();
-    let sa: f64 = v.iter().zip(mass).map(|(x, m)| x.abs() * m).sum();
+    let n = v.len().min(mass.len());
+    let s = sum_in_order(n, |i| v[i] * mass[i]);
+    let sa = sum_in_order(n, |i| v[i].abs() * mass[i]);
     let flip = if s.abs() > 1e-6 * sa {
         s < 0.0
     } else {
