@@ -15,15 +15,19 @@
 //!   on the camel: they need a larger basis), a fixed-seed start block.
 //!   Every new block is orthogonalised against the last two blocks (the
 //!   block three-term recurrence) and, every second block, fully
-//!   re-orthogonalised against the whole basis by block Gram–Schmidt as
+//!   re-orthogonalised against the older ones by block Gram–Schmidt as
 //!   BLAS-3 faer matmuls over chunks of 32 basis columns (each chunk is
 //!   projected out in turn, so it is read once and reused from cache; a
-//!   second full pass when the first one cancels more than 30 % of a
-//!   column, "twice is enough"), then by a column-by-column classical
-//!   Gram–Schmidt inside the block, twice, with deflation: a block column
-//!   that vanishes is replaced by a fresh orthogonal random one.
-//! - The shift-invert products `M^{1/2} A⁻¹ M^{1/2} Q_j` solve the eight
-//!   columns of a block together, interleaved row by row (vectorised).
+//!   second pass over the whole basis when the first one cancels more than
+//!   30 % of a column, "twice is enough"), then by a column-by-column
+//!   classical Gram–Schmidt inside the block, with a second pass by the
+//!   same rule, and deflation: a block column that vanishes is replaced by
+//!   a fresh orthogonal random one.
+//! - The Lanczos vectors are kept in the factor's fill-reducing ordering
+//!   (all but the solves is invariant under a permutation of the rows);
+//!   the shift-invert products `M^{1/2} A⁻¹ M^{1/2} Q_j` solve the eight
+//!   columns of a block together, interleaved row by row (vectorised), and
+//!   the Ritz vectors are put back in the mesh's order.
 //! - Rayleigh–Ritz on the block tridiagonal matrix (semi-bandwidth 8):
 //!   its eigenvalues by a reduction of the band to tridiagonal form and
 //!   the QL algorithm, the eigenvectors of only the wanted ones by inverse
@@ -54,11 +58,11 @@
 //! # Accuracy and cost
 //! On camel frames of scene 1 (5,000 vertices) the 100 eigenvalues agree
 //! with scipy's `eigsh(−W, 100, M, sigma=−1e-6)` to a relative 3.5e-14;
-//! `eigenpairs(k = 100)` costs about 100 ms on this machine (384 Lanczos
-//! vectors, one Rayleigh–Ritz: solves ~16 ms, re-orthogonalisation ~42 ms,
-//! eigenvalues of the band ~5 ms, its wanted eigenvectors ~5 ms, Ritz
-//! vectors ~14 ms, post-processing ~7 ms, factorisations and count check
-//! ~6 ms).
+//! `eigenpairs(k = 100)` costs about 85 ms on this machine (384 Lanczos
+//! vectors, one Rayleigh–Ritz: solves ~14 ms, re-orthogonalisation ~25 ms,
+//! eigenvalues of the band ~4.5 ms, its wanted eigenvectors ~3 ms, Ritz
+//! vectors ~12 ms, post-processing ~4.5 ms, factorisations and count check
+//! ~7.5 ms).
 //!
 //! # Determinism
 //! Everything is sequential and the start block comes from a fixed-seed
@@ -928,8 +932,8 @@ fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
 /// `W X` for the `c` columns of `x` (`n × c` column-major), by groups of
 /// [`SPMM_LANES`] columns: each group is interleaved row by row (320 KB on
 /// a camel frame, which stays in L2 while it is gathered from) and one
-/// pass over `W` updates all its lanes per entry. Each entry is the same sum, in the same order, as a
-/// row-by-row product of its column.
+/// pass over `W` updates all its lanes per entry. Each entry is the same
+/// sum, in the same order, as a row-by-row product of its column.
 #[inline(always)]
 fn spmm(w: &CsrMatrix, x: &[f64], n: usize, c: usize) -> Vec<f64> {
     const L: usize = SPMM_LANES;
