@@ -695,8 +695,6 @@ impl Cholesky {
         let (SymbolicCholeskyRaw::Simplicial(sym), None) = (self.pattern.symbolic.raw(), &self.pattern.supernodal) else {
             // A supernodal factor (not used by the eigensolver): the generic
             // path, in the original ordering.
-            dst.copy_from_slice(src);
-            let b = dst;
             let order = self.ordering();
             let mut natural = vec![0.0; n * m];
             let mut natural_scale = vec![0.0; n];
@@ -705,12 +703,12 @@ impl Cholesky {
                     for (k, &r) in o.iter().enumerate() {
                         natural_scale[r as usize] = scale[k];
                         for c in 0..m {
-                            natural[r as usize + c * n] = b[k + c * n];
+                            natural[r as usize + c * n] = src[k + c * n];
                         }
                     }
                 }
                 None => {
-                    natural.copy_from_slice(b);
+                    natural.copy_from_slice(src);
                     natural_scale.copy_from_slice(scale);
                 }
             }
@@ -729,11 +727,11 @@ impl Cholesky {
                 Some(o) => {
                     for (k, &r) in o.iter().enumerate() {
                         for c in 0..m {
-                            b[k + c * n] = natural[r as usize + c * n];
+                            dst[k + c * n] = natural[r as usize + c * n];
                         }
                     }
                 }
-                None => b.copy_from_slice(&natural),
+                None => dst.copy_from_slice(&natural),
             }
             return;
         };
