@@ -659,7 +659,7 @@ impl Cholesky {
     /// The factor's fill-reducing ordering: row `k` of the factored system
     /// is row `order[k]` of `A` (`None`: the identity).
     pub(crate) fn ordering(&self) -> Option<&[u32]> {
-        self.pattern.symbolic.perm().map(|p| p.arrays().0)
+        self.view().fwd()
     }
 
     /// `dst = D A⁻¹ D src` for `m` columns (`n × m`, column-major),
@@ -682,6 +682,7 @@ impl Cholesky {
         scale: &[f64],
         scratch: &mut Vec<[f64; 8]>,
     ) {
+        const W: usize = 8;
         let n = self.pattern.n;
         assert!(
             src.len() == n * m && dst.len() == n * m,
@@ -692,64 +693,35 @@ impl Cholesky {
             n,
             "solve_scaled_block_ordered: scale must hold n values"
         );
-        let (SymbolicCholeskyRaw::Simplicial(sym), None) = (self.pattern.symbolic.raw(), &self.pattern.supernodal) else {
-            // A supernodal factor (not used by the eigensolver): the generic
-            // path, in the original ordering.
-            let order = self.ordering();
-            let mut natural = vec![0.0; n * m];
-            let mut natural_scale = vec![0.0; n];
-            match order {
-                Some(o) => {
-                    for (k, &r) in o.iter().enumerate() {
-                        natural_scale[r as usize] = scale[k];
-                        for c in 0..m {
-                            natural[r as usize + c * n] = src[k + c * n];
-                        }
-                    }
+        let view = self.view();
+        let how = view.substitution();
+        scratch.resize(n, [0.0; W]);
+        for g0 in (0..m).step_by(W) {
+            let gw = (m - g0).min(W);
+            for (i, (xi, &s)) in scratch.iter_mut().zip(scale).enumerate() {
+                *xi = [0.0; W];
+                for c in 0..gw {
+                    xi[c] = src[i + (g0 + c) * n] * s;
                 }
+            }
+            match how {
+                Some(how) => view.substitute(how, &mut scratch[..]),
                 None => {
-                    natural.copy_from_slice(src);
-                    natural_scale.copy_from_slice(scale);
+                    // A factor without its own substitution (not built by
+                    // this crate): through the mesh's ordering.
+                    let fwd = view.fwd();
+                    let mut natural = vec![[0.0; W]; n];
+                    scatter(fwd, scratch, &mut natural);
+                    self.solve_lanes(&mut natural, scratch);
+                    gather(fwd, &natural, scratch);
                 }
             }
-            for col in natural.chunks_mut(n) {
-                for (x, s) in col.iter_mut().zip(&natural_scale) {
-                    *x *= s;
+            for (i, (xi, &s)) in scratch.iter().zip(scale).enumerate() {
+                for c in 0..gw {
+                    dst[i + (g0 + c) * n] = xi[c] * s;
                 }
             }
-            self.solve_many(&mut natural, m);
-            for col in natural.chunks_mut(n) {
-                for (x, s) in col.iter_mut().zip(&natural_scale) {
-                    *x *= s;
-                }
-            }
-            match order {
-                Some(o) => {
-                    for (k, &r) in o.iter().enumerate() {
-                        for c in 0..m {
-                            dst[k + c * n] = natural[r as usize + c * n];
-                        }
-                    }
-                }
-                None => dst.copy_from_slice(&natural),
-            }
-            return;
-        };
-        let cp = sym.col_ptr();
-        let ri = sym.row_idx();
-        let lv = &self.values;
-        scratch.resize(n, [0.0; 8]);
-        faer::traits::pulp::Arch::new().dispatch(BlockSolve {
-            src,
-            dst,
-            m,
-            n,
-            scale,
-            cp,
-            ri,
-            lv,
-            x: &mut scratch[..],
-        });
+        }
     }
 }
 
@@ -898,7 +870,7 @@ struct FactorView<'a, V> {
     inv_diag: &'a [f64],
 }
 
-impl<V: Entry> FactorView<'_, V> {
+impl<'a, V: Entry> FactorView<'a, V> {
     /// How this factor substitutes in its own ordering: supernodal
     /// blocks, or simplicial columns; `None` for an unforced supernodal
     /// analysis, which is never built.
@@ -911,7 +883,7 @@ impl<V: Entry> FactorView<'_, V> {
     }
 
     /// The forward permutation of the factor's ordering.
-    fn fwd(&self) -> Option<&[u32]> {
+    fn fwd(&self) -> Option<&'a [u32]> {
         self.pattern.symbolic.perm().map(|p| p.arrays().0)
     }
 
@@ -1292,55 +1264,6 @@ impl<const W: usize, V: Entry> faer::traits::pulp::WithSimd for LanesSolve<'_, W
     #[inline(always)]
     fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) {
         substitute_lanes::<W, V>(self.cp, self.ri, self.lv, self.y);
-    }
-}
-
-/// The interleaved substitutions of [`Cholesky::solve_scaled_block_ordered`], run
-/// under the best SIMD instruction set of the machine (runtime dispatch).
-struct BlockSolve<'a> {
-    src: &'a [f64],
-    dst: &'a mut [f64],
-    m: usize,
-    n: usize,
-    scale: &'a [f64],
-    cp: &'a [u32],
-    ri: &'a [u32],
-    lv: &'a [f64],
-    x: &'a mut [[f64; 8]],
-}
-
-impl faer::traits::pulp::WithSimd for BlockSolve<'_> {
-    type Output = ();
-
-    #[inline(always)]
-    fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) {
-        const W: usize = 8;
-        let BlockSolve {
-            src,
-            dst,
-            m,
-            n,
-            scale,
-            cp,
-            ri,
-            lv,
-            x,
-        } = self;
-        for g0 in (0..m).step_by(W) {
-            let gw = (m - g0).min(W);
-            for (i, (xi, &s)) in x.iter_mut().zip(scale).enumerate() {
-                *xi = [0.0; W];
-                for c in 0..gw {
-                    xi[c] = src[i + (g0 + c) * n] * s;
-                }
-            }
-            substitute_lanes::<W, f64>(cp, ri, lv, x);
-            for (i, (xi, &s)) in x.iter().zip(scale).enumerate() {
-                for c in 0..gw {
-                    dst[i + (g0 + c) * n] = xi[c] * s;
-                }
-            }
-        }
     }
 }
 
