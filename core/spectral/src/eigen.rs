@@ -481,14 +481,11 @@ fn orthonormalise(
         let before: Vec<f64> = u.chunks(n).map(norm).collect();
         projected.copy_from_slice(&before);
         let mut second = false;
-        if m <= 2 * b {
-            // The first steps: a second pass over the whole (short) basis.
-            project_out(q, m, u, b, n, h, m);
-        } else if full {
-            // The older blocks; the last two were just projected out.
-            project_out(q, l0, u, b, n, h, m);
-        }
         if full || m <= 2 * b {
+            // The older blocks (the last two were just projected out), or
+            // in the first steps a second pass over the whole short basis.
+            let cols = if m <= 2 * b { m } else { l0 };
+            project_out(q, cols, u, b, n, h, m);
             // "Twice is enough" (Kahan–Parlett): a second pass only when the
             // first one cancelled much of some column.
             for (p, c) in projected.iter_mut().zip(u.chunks(n)) {
@@ -826,7 +823,6 @@ fn dense_solve(ctx: &Context<'_>, want: usize) -> Result<(Vec<f64>, usize), Spec
     Ok((phi, cnt))
 }
 
-/// Rayleigh quotients, sorting, canonical bases, residuals.
 /// [`finish`] under the best SIMD instruction set of the machine (runtime
 /// dispatch: the same operations in the same order, so the same bits).
 struct Finish<'a, 'b> {
@@ -844,6 +840,7 @@ impl faer::traits::pulp::WithSimd for Finish<'_, '_> {
     }
 }
 
+/// Rayleigh quotients, sorting, canonical bases, residuals.
 #[inline(always)]
 fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
     let n = ctx.mass.len();
@@ -851,7 +848,7 @@ fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
     let mut wphi = spmm(ctx.w, &phi, n, cnt);
     let mass = ctx.mass;
     let rq = |v: &[f64], wv: &[f64]| -> f64 {
-        let den = sum_in_order(n, |i| v[i] * v[i] * mass[i]);
+        let den = sum_in_order([v, mass], |[x, m]| x * x * m);
         -dot(v, wv) / den
     };
     let values: Vec<f64> = phi
@@ -911,11 +908,11 @@ fn finish(ctx: &Context<'_>, mut phi: Vec<f64>, cnt: usize) -> Eigenpairs {
             let wv = &wphi[c * n..(c + 1) * n];
             let lam = values[c];
             let isq = &ctx.inv_sqrt_m;
-            let r2 = sum_in_order(n, |i| {
-                let s = (wv[i] + lam * mass[i] * v[i]) * isq[i];
-                s * s
+            let r2 = sum_in_order([wv, v, mass, isq], |[w, x, m, s]| {
+                let r = (w + lam * m * x) * s;
+                r * r
             });
-            let vm = sum_in_order(n, |i| v[i] * v[i] * mass[i]);
+            let vm = sum_in_order([v, mass], |[x, m]| x * x * m);
             r2.sqrt() / ((ctx.k_norm + lam.abs()) * vm.sqrt())
         })
         .collect();
@@ -1007,9 +1004,8 @@ fn argmax_abs(v: &[f64]) -> usize {
 /// Applies the sign rule to a simple eigenvector; returns whether it flipped.
 #[inline(always)]
 fn fix_sign(v: &mut [f64], mass: &[f64]) -> bool {
-    let n = v.len().min(mass.len());
-    let s = sum_in_order(n, |i| v[i] * mass[i]);
-    let sa = sum_in_order(n, |i| v[i].abs() * mass[i]);
+    let s = sum_in_order([v, mass], |[x, m]| x * m);
+    let sa = sum_in_order([v, mass], |[x, m]| x.abs() * m);
     let flip = if s.abs() > 1e-6 * sa {
         s < 0.0
     } else {

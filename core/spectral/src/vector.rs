@@ -33,24 +33,25 @@ impl faer::traits::pulp::WithSimd for Dot<'_> {
 
     #[inline(always)]
     fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) -> f64 {
-        dot_in_order(self.a, self.b)
+        let len = self.a.len().min(self.b.len());
+        let (a, b) = (&self.a[..len], &self.b[..len]);
+        let mut acc = [0.0f64; 8];
+        let ac = a.chunks_exact(8);
+        let bc = b.chunks_exact(8);
+        let (ra, rb) = (ac.remainder(), bc.remainder());
+        for (x, y) in ac.zip(bc) {
+            for l in 0..8 {
+                acc[l] += x[l] * y[l];
+            }
+        }
+        combine(&acc, ra.iter().zip(rb).map(|(x, y)| x * y).sum())
     }
 }
 
+/// The fixed order in which the eight partial sums of [`dot`] and
+/// [`sum_in_order`] are combined, then the tail (summed in order) added.
 #[inline(always)]
-fn dot_in_order(a: &[f64], b: &[f64]) -> f64 {
-    let len = a.len().min(b.len());
-    let (a, b) = (&a[..len], &b[..len]);
-    let mut acc = [0.0f64; 8];
-    let ac = a.chunks_exact(8);
-    let bc = b.chunks_exact(8);
-    let (ra, rb) = (ac.remainder(), bc.remainder());
-    for (x, y) in ac.zip(bc) {
-        for l in 0..8 {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+fn combine(acc: &[f64; 8], tail: f64) -> f64 {
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }
 
@@ -59,20 +60,27 @@ pub(crate) fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
 
-/// `Σ f(i)` for `i < len` with eight interleaved partial sums, combined as
-/// in [`dot`] (a fixed order, so bit-reproducible). Inlined, so that it is
-/// vectorised under a caller's SIMD dispatch.
+/// `Σᵢ f([c₀ᵢ, c₁ᵢ, …])` over the rows `i` the columns `cols` share, in
+/// [`dot`]'s order: entry `i` goes to partial sum `i mod 8` (in chunks of
+/// eight rows, so that no entry needs a bounds check), the partial sums
+/// are combined by [`combine`] (so bit-reproducible; [`dot`] is this sum of
+/// `aᵢbᵢ`). Inlined, so that it is vectorised under a caller's SIMD
+/// dispatch.
 #[inline(always)]
-pub(crate) fn sum_in_order(len: usize, f: impl Fn(usize) -> f64) -> f64 {
-    let mut acc = [0.0f64; 8];
+pub(crate) fn sum_in_order<const K: usize>(
+    cols: [&[f64]; K],
+    f: impl Fn([f64; K]) -> f64,
+) -> f64 {
+    let len = cols.iter().map(|c| c.len()).min().unwrap_or(0);
     let full = len / 8 * 8;
+    let mut acc = [0.0f64; 8];
     for base in (0..full).step_by(8) {
+        let chunk: [&[f64]; K] = cols.map(|c| &c[base..base + 8]);
         for (l, a) in acc.iter_mut().enumerate() {
-            *a += f(base + l);
+            *a += f(chunk.map(|c| c[l]));
         }
     }
-    let tail: f64 = (full..len).map(&f).sum();
-    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+    combine(&acc, (full..len).map(|i| f(cols.map(|c| c[i]))).sum())
 }
 
 #[cfg(test)]
@@ -80,13 +88,28 @@ mod tests {
     use super::*;
 
     #[test]
-    fn sum_in_order_is_the_dot_products_order() {
+    fn the_summation_order_is_the_documented_one() {
+        // Lane l sums the terms l, l + 8, …; the lanes are combined as
+        // ((0+4) + (1+5)) + ((2+6) + (3+7)), then the tail is added in order.
         let mut rng = Lcg(11);
         for len in [0usize, 1, 5, 8, 13, 100, 1001] {
             let a: Vec<f64> = (0..len).map(|_| rng.next()).collect();
             let b: Vec<f64> = (0..len).map(|_| rng.next()).collect();
-            let s = sum_in_order(len, |i| a[i] * b[i]);
-            assert_eq!(s.to_bits(), dot(&a, &b).to_bits(), "length {len}");
+            let full = len / 8 * 8;
+            let mut lane = [0.0f64; 8];
+            for i in 0..full {
+                lane[i % 8] += a[i] * b[i];
+            }
+            let mut tail = 0.0;
+            for i in full..len {
+                tail += a[i] * b[i];
+            }
+            let expected = ((lane[0] + lane[4]) + (lane[1] + lane[5]))
+                + ((lane[2] + lane[6]) + (lane[3] + lane[7]))
+                + tail;
+            assert_eq!(dot(&a, &b).to_bits(), expected.to_bits(), "length {len}");
+            let s = sum_in_order([&a[..], &b[..]], |[x, y]| x * y);
+            assert_eq!(s.to_bits(), expected.to_bits(), "length {len}");
         }
     }
 }
