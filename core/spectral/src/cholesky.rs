@@ -522,12 +522,17 @@ fn two_way_order(cp: &[u32], ri: &[u32]) -> Option<(Vec<usize>, TwoWay)> {
 ///
 /// Only the entries with `col ≤ row` are read (the caller guarantees
 /// symmetry). Factoring and solving are sequential and deterministic.
+/// Inside this crate the same type also holds the signed factor
+/// `L̃ S L̃ᵀ` of an indefinite matrix ([`Cholesky::signed_from_pattern`]).
 #[derive(Debug)]
 pub struct Cholesky {
     pattern: Pattern,
     values: Vec<f64>,
     /// `1 / L_jj` of a supernodal factor (empty otherwise).
     inv_diag: Vec<f64>,
+    /// `S` of a signed factor `P A Pᵀ = L̃ S L̃ᵀ` ([`Cholesky::signed_from_pattern`]:
+    /// ±1 by column, in the factor's ordering); empty for `LLᵀ`.
+    signs: Vec<f64>,
 }
 
 impl Cholesky {
@@ -541,7 +546,43 @@ impl Cholesky {
                 .collect(),
             None => Vec::new(),
         };
-        Cholesky { pattern, values, inv_diag }
+        Cholesky { pattern, values, inv_diag, signs: Vec::new() }
+    }
+
+    /// The signed factor `P A Pᵀ = L̃ S L̃ᵀ` of a symmetric, possibly
+    /// indefinite `a` (the shift-invert operator of the eigensolver with its
+    /// shift inside the spectrum): faer's simplicial `LDLᵀ` without pivoting
+    /// beyond the fill-reducing ordering, rewritten as `L̃ = L |D|^{1/2}`
+    /// and `S = sign D`, so that every solve of this type (the interleaved
+    /// substitutions apply `S` between the forward and the backward sweep)
+    /// serves it. `Err` ([`SpectralError::Factorization`]) on an exactly
+    /// zero or non-finite pivot.
+    pub(crate) fn signed_from_pattern(pattern: Pattern, a: &CsrMatrix) -> Result<Cholesky, SpectralError> {
+        let mut values = pattern.ldlt_values(a)?;
+        let col_ptr: Vec<u32> = match pattern.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => s.col_ptr().to_vec(),
+            SymbolicCholeskyRaw::Supernodal(_) => {
+                return Err(SpectralError::Factorization("signed factor of a supernodal analysis".into()));
+            }
+        };
+        let mut signs = Vec::with_capacity(pattern.n);
+        for w in col_ptr.windows(2) {
+            let (p0, p1) = (w[0] as usize, w[1] as usize);
+            let d = values[p0];
+            let r = d.abs().sqrt();
+            signs.push(d.signum());
+            values[p0] = r;
+            for v in &mut values[p0 + 1..p1] {
+                *v *= r;
+            }
+        }
+        Ok(Cholesky { pattern, values, inv_diag: Vec::new(), signs })
+    }
+
+    /// Number of negative pivots of a signed factor: by Sylvester's law of
+    /// inertia, the number of negative eigenvalues of `A` (0 for `LLᵀ`).
+    pub(crate) fn negative_count(&self) -> usize {
+        self.signs.iter().filter(|&&s| s < 0.0).count()
     }
 
     /// Factors `a` (`n × n`, symmetric, full CSR storage).
@@ -639,6 +680,21 @@ impl Cholesky {
             m
         );
         if n == 0 || m == 0 {
+            return;
+        }
+        if !self.signs.is_empty() {
+            // A signed factor: faer's LLᵀ solve would ignore S.
+            let mut x = vec![[0.0; 1]; n];
+            let mut scratch = Vec::new();
+            for col in b.chunks_mut(n) {
+                for (xi, &v) in x.iter_mut().zip(col.iter()) {
+                    xi[0] = v;
+                }
+                self.view().solve_lanes(&mut x, &mut scratch);
+                for (v, xi) in col.iter_mut().zip(&x) {
+                    *v = xi[0];
+                }
+            }
             return;
         }
         let par = Par::Seq;
@@ -781,7 +837,7 @@ impl Cholesky {
 
     /// The values this factor's interleaved solves read.
     fn view(&self) -> FactorView<'_, f64> {
-        FactorView { pattern: &self.pattern, values: &self.values, inv_diag: &self.inv_diag }
+        FactorView { pattern: &self.pattern, values: &self.values, inv_diag: &self.inv_diag, signs: &self.signs }
     }
 
     /// This factor with its values rounded to single precision, for the
@@ -794,6 +850,7 @@ impl Cholesky {
             pattern: self.pattern.clone(),
             values,
             inv_diag: self.inv_diag.clone(),
+            signs: self.signs.clone(),
         })
     }
 }
@@ -811,6 +868,7 @@ pub struct RoundedCholesky {
     pattern: Pattern,
     values: Vec<f32>,
     inv_diag: Vec<f64>,
+    signs: Vec<f64>,
 }
 
 impl RoundedCholesky {
@@ -843,7 +901,7 @@ impl RoundedCholesky {
     }
 
     fn view(&self) -> FactorView<'_, f32> {
-        FactorView { pattern: &self.pattern, values: &self.values, inv_diag: &self.inv_diag }
+        FactorView { pattern: &self.pattern, values: &self.values, inv_diag: &self.inv_diag, signs: &self.signs }
     }
 }
 
@@ -862,12 +920,14 @@ impl Entry for f64 {}
 impl Entry for f32 {}
 
 /// What the interleaved solves of a factor read: its analysis, its values
-/// (of type `V`) and, for a supernodal factor, `1 / L_jj` by column.
+/// (of type `V`), for a supernodal factor `1 / L_jj` by column, and the
+/// signs `S` of a signed factor (empty otherwise).
 #[derive(Clone, Copy)]
 struct FactorView<'a, V> {
     pattern: &'a Pattern,
     values: &'a [V],
     inv_diag: &'a [f64],
+    signs: &'a [f64],
 }
 
 impl<'a, V: Entry> FactorView<'a, V> {
@@ -892,9 +952,13 @@ impl<'a, V: Entry> FactorView<'a, V> {
     fn substitute<const W: usize>(&self, how: Substitution<'_>, y: &mut [[f64; W]]) {
         let lv = self.values;
         match how {
-            Substitution::Supernodal(sup) => substitute_supernodal(sup, lv, self.inv_diag, y),
+            Substitution::Supernodal(sup) => {
+                // Signed factors are simplicial (`signed_from_pattern`).
+                debug_assert!(self.signs.is_empty(), "a supernodal factor with signs");
+                substitute_supernodal(sup, lv, self.inv_diag, y)
+            }
             Substitution::Simplicial(cp, ri) => {
-                faer::traits::pulp::Arch::new().dispatch(LanesSolve { cp, ri, lv, y })
+                faer::traits::pulp::Arch::new().dispatch(LanesSolve { cp, ri, lv, signs: self.signs, y })
             }
         }
     }
@@ -904,7 +968,7 @@ impl<'a, V: Entry> FactorView<'a, V> {
     /// its analyses are simplicial or cut two-way).
     fn widened(&self) -> Cholesky {
         let values = self.values.iter().map(|&v| v.into()).collect();
-        Cholesky { pattern: self.pattern.clone(), values, inv_diag: self.inv_diag.to_vec() }
+        Cholesky { pattern: self.pattern.clone(), values, inv_diag: self.inv_diag.to_vec(), signs: self.signs.to_vec() }
     }
 
     /// `x ← A⁻¹ x` (sizes checked by the caller).
@@ -990,9 +1054,10 @@ fn scatter<const W: usize>(fwd: Option<&[u32]>, scratch: &[[f64; W]], x: &mut [[
 
 /// Forward (`L y = x`) and backward (`Lᵀ z = y`) substitution in place on
 /// `W` interleaved columns, with the simplicial factor `L` given by its
-/// column pointers, row indices and values (diagonal first in each column).
+/// column pointers, row indices and values (diagonal first in each column);
+/// for a signed factor (`signs` not empty) `y ← S y` in between.
 #[inline(always)]
-fn substitute_lanes<const W: usize, V: Entry>(cp: &[u32], ri: &[u32], lv: &[V], y: &mut [[f64; W]]) {
+fn substitute_lanes<const W: usize, V: Entry>(cp: &[u32], ri: &[u32], lv: &[V], signs: &[f64], y: &mut [[f64; W]]) {
     let n = y.len();
     for j in 0..n {
         let p0 = cp[j] as usize;
@@ -1008,6 +1073,13 @@ fn substitute_lanes<const W: usize, V: Entry>(cp: &[u32], ri: &[u32], lv: &[V], 
             let yi = &mut y[ri[p] as usize];
             for c in 0..W {
                 yi[c] -= l * yj[c];
+            }
+        }
+    }
+    if !signs.is_empty() {
+        for (yj, &sj) in y.iter_mut().zip(signs) {
+            for v in yj.iter_mut() {
+                *v *= sj;
             }
         }
     }
@@ -1255,6 +1327,7 @@ struct LanesSolve<'a, const W: usize, V> {
     cp: &'a [u32],
     ri: &'a [u32],
     lv: &'a [V],
+    signs: &'a [f64],
     y: &'a mut [[f64; W]],
 }
 
@@ -1263,7 +1336,7 @@ impl<const W: usize, V: Entry> faer::traits::pulp::WithSimd for LanesSolve<'_, W
 
     #[inline(always)]
     fn with_simd<S: faer::traits::pulp::Simd>(self, _simd: S) {
-        substitute_lanes::<W, V>(self.cp, self.ri, self.lv, self.y);
+        substitute_lanes::<W, V>(self.cp, self.ri, self.lv, self.signs, self.y);
     }
 }
 
@@ -1701,5 +1774,60 @@ mod tests {
             .map(|(p, q)| (p - q).abs())
             .fold(0.0, f64::max);
         assert!(res < 1e-10, "{res}");
+    }
+
+    #[test]
+    fn signed_factor_solves_an_indefinite_system_and_counts_its_negative_eigenvalues() {
+        // −W − σM on the sphere with σ = 7 between λ₃ ≈ 6 and λ₄ (l = 2:
+        // λ ≈ 6 with multiplicity 5, l = 3: ≈ 12): 1 + 3 + 5 = 9 negative pivots.
+        let mesh = icosphere(2, 1.0);
+        let w = cotan_laplacian(&mesh);
+        let m = vertex_areas(&mesh);
+        let a = mass_plus_stiffness(&w, &m, -7.0, -1.0);
+        let n = a.n_rows();
+        let f = Cholesky::signed_from_pattern(Pattern::new(&a).unwrap(), &a).unwrap();
+        assert_eq!(f.negative_count(), 9);
+        assert_eq!(Ldlt::factor(&a).unwrap().inertia().0, 9);
+        let cols = 3;
+        let b = rhs(n * cols, 11);
+        let dense = a.to_dense();
+        let bmax = b.iter().fold(0.0f64, |x, v| x.max(v.abs()));
+        let residual = |x: &[f64], c: usize| {
+            let r = a.mul_vec(x);
+            r.iter().zip(&b[c * n..(c + 1) * n]).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max)
+        };
+        // solve_many (column by column through the signed substitution).
+        let mut x = b.clone();
+        f.solve_many(&mut x, cols);
+        for c in 0..cols {
+            let xd = dense_solve(&dense, &b[c * n..(c + 1) * n]);
+            let xn = xd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let err = x[c * n..(c + 1) * n].iter().zip(&xd).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+            assert!(err <= 1e-10 * xn, "column {c}: {err} against {xn}");
+            assert!(residual(&x[c * n..(c + 1) * n], c) <= 1e-10 * bmax);
+        }
+        // The eigensolver's interleaved, scaled solve in the factor's ordering.
+        let order: Vec<usize> = f.ordering().unwrap().iter().map(|&i| i as usize).collect();
+        let ones = vec![1.0; n];
+        let mut src = vec![0.0; n * cols];
+        for c in 0..cols {
+            for (k, &r) in order.iter().enumerate() {
+                src[k + c * n] = b[r + c * n];
+            }
+        }
+        let mut dst = vec![0.0; n * cols];
+        f.solve_scaled_block_ordered(&src, &mut dst, cols, &ones, &mut Vec::new());
+        let xmax = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for c in 0..cols {
+            for (k, &r) in order.iter().enumerate() {
+                assert!((dst[k + c * n] - x[r + c * n]).abs() <= 1e-12 * xmax);
+            }
+        }
+        // A rounded copy keeps the signs: it solves a nearby indefinite system.
+        let rounded = f.rounded().unwrap();
+        let mut y: Vec<[f64; 1]> = b[..n].iter().map(|&v| [v]).collect();
+        rounded.solve_lanes(&mut y, &mut Vec::new());
+        let flat: Vec<f64> = y.iter().map(|v| v[0]).collect();
+        assert!(residual(&flat, 0) <= 1e-4 * bmax, "{}", residual(&flat, 0));
     }
 }

@@ -2,15 +2,31 @@
 //!
 //! # Method
 //! With `K = −W` (positive semi-definite), `M = diag(mass)` and a shift
-//! `σ > 0`, `A = K + σM` is SPD and is factored once ([`Cholesky`]). The
-//! block Lanczos runs on the symmetric operator
-//! `T = M^{1/2} A⁻¹ M^{1/2}`, whose eigenvalues `θ = 1/(λ + σ)` are largest
-//! for the lowest `λ`; `φ = M^{-1/2} y` for an eigenvector `y` of `T`.
+//! `σ`, `A = K + σM` is factored once ([`Cholesky`]). The block Lanczos
+//! runs on the symmetric operator `T = M^{1/2} A⁻¹ M^{1/2}`, whose
+//! eigenvalues are `θ = 1/(λ + σ)`; `φ = M^{-1/2} y` for an eigenvector `y`
+//! of `T`.
 //!
-//! - Shift: `σ = 0.05 · 4π/area` by default, i.e. a twentieth of Weyl's
-//!   estimate `4π/area` of `λ₁`: far enough from 0 for a well-conditioned
-//!   factorisation, small enough that the wanted `θ` stay well separated
-//!   (see [`EigenOptions::shift`]).
+//! - Shift (default): inside the wanted part of the spectrum, `σ = −s` with
+//!   about `0.6 k` eigenvalues below `s`: Weyl's estimate `s = 4π·0.6k/area`,
+//!   rescaled by the inertia of `A` (the negative pivots of its `LDLᵀ`
+//!   count the eigenvalues below `s`) towards `0.6 k` while the count is
+//!   outside `[0.5 k, 0.7 k + 1]` (`interior_shift`; with a shift too
+//!   high the lowest pairs converge late, too low the highest). `A` is then indefinite and factored as
+//!   `L̃ S L̃ᵀ` (`LDLᵀ` without pivoting beyond the fill-reducing ordering,
+//!   `L̃ = L|D|^{1/2}`, `S = sign D`); the lowest `k` pairs are the negative
+//!   `θ` (λ below `s`) and the largest positive ones, both ends of the
+//!   spectrum of `T`, and the slowest of them, `λ_{k−1}`, is separated from
+//!   the unwanted `θ ∈ (0, θ_k]` by a relative gap `(λ_k − λ_{k−1})/(λ_{k−1} − s)`,
+//!   about 2.5 times that of a shift below the spectrum
+//!   (`(λ_k − λ_{k−1})/λ_{k−1}`, with `s ≈ 0.6 λ_{k−1}`):
+//!   on a camel frame 100 pairs converge in 272 Lanczos vectors instead
+//!   of 376–384. Ritz values with `1/θ − σ < 0` (in the gap of the
+//!   spectrum of `T` between the two ends) are not eigenvalues of the
+//!   semi-definite pencil and are skipped.
+//! - Shift given ([`EigenOptions::shift`] `= Some(σ > 0)`): below the
+//!   spectrum, `A` SPD and factored by `LLᵀ`, the wanted `θ` the largest
+//!   (the classical shift-invert; scipy's `eigsh(…, sigma=−σ)`).
 //! - Block size 8 ([`EigenOptions::block_size`]; 12, 16 and 24 were slower
 //!   on the camel: they need a larger basis), a fixed-seed start block.
 //!   Every new block is orthogonalised against the last two blocks (the
@@ -34,10 +50,11 @@
 //!   iteration on the band ([`crate::band`]; faer's dense
 //!   eigendecomposition with all vectors took 20 ms of a 120 ms call, its
 //!   eigenvalues alone 9 ms; these take 5 and 5), first when the basis holds `8/3 · want + 64`
-//!   vectors for the requested margin `want = k + max(10, k/5)` (where the
+//!   vectors for the requested margin `want = k + max(10, k/5)` with a
+//!   given shift, `want + 49 ln(want) − 77` with the interior one (where the
 //!   camel frames converge for k = 20, 50, 100, a block to spare), then at
 //!   basis sizes extrapolated from the growth of the converged count. A
-//!   Ritz pair is converged when its Lanczos residual `‖T y − θ y‖ ≤ tol · θ`
+//!   Ritz pair is converged when its Lanczos residual `‖T y − θ y‖ ≤ tol · |θ|`
 //!   (ARPACK's shift-invert criterion; it
 //!   bounds the reported backward error by about `tol`, in practice it is
 //!   ~1e-14); the iteration stops when the lowest `k + 1`
@@ -57,12 +74,11 @@
 //!
 //! # Accuracy and cost
 //! On camel frames of scene 1 (5,000 vertices) the 100 eigenvalues agree
-//! with scipy's `eigsh(−W, 100, M, sigma=−1e-6)` to a relative 3.5e-14;
-//! `eigenpairs(k = 100)` costs about 85 ms on this machine (384 Lanczos
-//! vectors, one Rayleigh–Ritz: solves ~14 ms, re-orthogonalisation ~25 ms,
-//! eigenvalues of the band ~4.5 ms, its wanted eigenvectors ~3 ms, Ritz
-//! vectors ~12 ms, post-processing ~4.5 ms, factorisations and count check
-//! ~7.5 ms).
+//! with scipy's `eigsh(−W, 100, M, sigma=−1e-6)` to a relative 3.5e-14
+//! (and with those of the given-shift path to 4.4e-14);
+//! `eigenpairs(k = 100)` costs 40–45 ms on this machine when scipy's
+//! `eigsh` takes 0.23–0.31 s (280 Lanczos vectors, one Rayleigh–Ritz; with
+//! a shift below the spectrum, 384 vectors and 58–64 ms in the same minutes).
 //!
 //! # Determinism
 //! Everything is sequential and the start block comes from a fixed-seed
@@ -124,7 +140,7 @@ impl Eigenpairs {
 #[derive(Debug, Clone, PartialEq)]
 pub struct EigenOptions {
     /// Convergence tolerance (default `1e-10`): a pair is accepted when its
-    /// shift-invert residual is `≤ tol · θ`, and then its reported residual
+    /// shift-invert residual is `≤ tol · |θ|`, and then its reported residual
     /// ([`Eigenpairs::residuals`]) is about `≤ tol` or better.
     pub tol: f64,
     /// Run the inertia check (default `true`; see the module doc).
@@ -134,7 +150,10 @@ pub struct EigenOptions {
     pub max_iterations: usize,
     /// Block size (default 8).
     pub block_size: usize,
-    /// Shift `σ > 0` of `−W + σM`; `None` (default): `0.05 · 4π / Σ mass`.
+    /// Shift `σ > 0` of `−W + σM` (below the spectrum: an SPD factor);
+    /// `None` (default): a shift inside the wanted spectrum, chosen by
+    /// inertia so that about `0.6 k` eigenvalues lie below it (module doc:
+    /// about 30 % fewer Lanczos vectors). Both give the same pairs.
     pub shift: Option<f64>,
     /// Seed of the deterministic start block (default a fixed constant).
     pub seed: u64,
@@ -241,24 +260,25 @@ pub fn eigenpairs_of(
         )));
     }
     let area: f64 = mass.iter().sum();
-    let sigma = match opts.shift {
-        Some(s) if s > 0.0 && s.is_finite() => s,
+    let (chol, pattern, sigma) = match opts.shift {
+        Some(s) if s > 0.0 && s.is_finite() => {
+            let a = mass_plus_stiffness(w, mass, s, -1.0);
+            let pattern = Pattern::new(&a)?;
+            (Cholesky::from_pattern(pattern.clone(), &a)?, pattern, s)
+        }
         Some(s) => {
             return Err(SpectralError::NonFinite(format!(
                 "shift must be a positive number, got {s}"
             )));
         }
-        None => 0.05 * 4.0 * std::f64::consts::PI / area,
+        None => interior_shift(w, mass, area, k)?,
     };
-    let a = mass_plus_stiffness(w, mass, sigma, -1.0);
-    let pattern = Pattern::new(&a)?;
-    let chol = Cholesky::from_pattern(pattern.clone(), &a)?;
     let ctx = Context::new(w, mass);
 
     let mut block = opts.block_size.max(1);
     let mut last_err = None;
     for _attempt in 0..3 {
-        let (vecs, n_found) = solve_once(&ctx, &chol, k, block, opts)?;
+        let (vecs, n_found) = solve_once(&ctx, &chol, k, block, opts, sigma)?;
         let mut out = faer::traits::pulp::Arch::new().dispatch(Finish {
             ctx: &ctx,
             phi: vecs,
@@ -301,6 +321,54 @@ pub fn eigenpairs_of(
         k,
         iterations: 0,
     }))
+}
+
+/// The factor of `A = K + σM` for the default shift `σ = −s` inside the
+/// wanted part of the spectrum (module doc): `s` starts at Weyl's estimate
+/// `4π·t/area` of the eigenvalue numbered `t = 0.6 k` and is rescaled by
+/// the inertia of `A` (its negative pivots count the eigenvalues below
+/// `s`) towards `t` until that count is within `[0.5 k, 0.7 k + 1]` (at most four
+/// refactorisations of the same analysis; the count then only steers the
+/// speed, not the result). An exactly zero pivot (`s` an eigenvalue to
+/// rounding) moves `s` up by a relative `2⁻²⁰`. Returns the factor
+/// (`L̃ S L̃ᵀ`), the analysis and `σ = −s`.
+fn interior_shift(
+    w: &CsrMatrix,
+    mass: &[f64],
+    area: f64,
+    k: usize,
+) -> Result<(Cholesky, Pattern, f64), SpectralError> {
+    let kf = k as f64;
+    let target = 0.6 * kf;
+    let mut s = 4.0 * std::f64::consts::PI * target.max(0.5) / area;
+    let a = mass_plus_stiffness(w, mass, -s, -1.0);
+    let pattern = Pattern::new(&a)?;
+    let factor = |s: f64| Cholesky::signed_from_pattern(pattern.clone(), &mass_plus_stiffness(w, mass, -s, -1.0));
+    let mut best = None;
+    for _ in 0..4 {
+        let chol = match factor(s) {
+            Ok(c) => c,
+            Err(SpectralError::Factorization(_)) if best.is_none() => {
+                s *= 1.0 + f64::powi(2.0, -20);
+                continue;
+            }
+            Err(SpectralError::Factorization(_)) => break,
+            Err(e) => return Err(e),
+        };
+        let count = chol.negative_count() as f64;
+        let within = count >= 0.5 * kf && count <= 0.7 * kf + 1.0;
+        best = Some((chol, s));
+        if within {
+            break;
+        }
+        s *= if count > 0.0 { (target / count).clamp(0.25, 4.0) } else { 2.0 };
+    }
+    match best {
+        Some((chol, s)) => Ok((chol, pattern, -s)),
+        None => Err(SpectralError::Factorization(
+            "no shift of the spectrum gave a factorisation without a zero pivot".into(),
+        )),
+    }
 }
 
 /// Problem data shared by the solver stages.
@@ -589,6 +657,7 @@ fn solve_once(
     k: usize,
     block: usize,
     opts: &EigenOptions,
+    sigma: f64,
 ) -> Result<(Vec<f64>, usize), SpectralError> {
     let n = ctx.mass.len();
     let want = (k + (k / 5).max(10)).min(n - 1);
@@ -613,11 +682,19 @@ fn solve_once(
         order: &order,
         inv_sqrt_m: &inv_sqrt_m,
     };
-    // Rayleigh–Ritz checks: the first once the basis holds `8/3 · want + 64`
-    // vectors (where the camel frames of scene 1 converge for k = 20, 50
-    // and 100, with a block to spare), then by linear extrapolation of the
-    // converged count.
-    let mut next_check = (8 * want / 3 + 64).div_ceil(b).max(2);
+    // Rayleigh–Ritz checks: the first once the basis holds
+    // `want + 49 ln(want) − 77` vectors with the interior shift (σ < 0),
+    // `8/3 · want + 64` with a shift below the spectrum (where the camel
+    // frames of scene 1 converge for k = 20, 50, 100 (and 200 with the
+    // interior shift), with a block to spare), then by linear extrapolation
+    // of the converged count.
+    let first = if sigma < 0.0 {
+        let w = want as f64;
+        (w + 49.0 * w.ln() - 77.0).max(0.0) as usize
+    } else {
+        8 * want / 3 + 64
+    };
+    let mut next_check = first.div_ceil(b).max(2);
     // The basis is reserved up to the next check, not up to `max_m`: a
     // reservation that large is mapped afresh on every call, and faulting
     // its pages in cost 15 % of a call; one this size is reused from the
@@ -665,7 +742,7 @@ fn solve_once(
         let m_done = a_blocks.len() * b;
         if steps >= next_check || m_done + b > max_m {
             let (conv, vecs, n_conv) =
-                rayleigh_ritz(&ordered, &q, &a_blocks, &b_blocks, b, n, need, want, opts.tol)?;
+                rayleigh_ritz(&ordered, &q, &a_blocks, &b_blocks, b, n, need, want, opts.tol, sigma)?;
             if let (true, Some((phi, n_found))) = (conv, vecs) {
                 return Ok((phi, n_found));
             }
@@ -716,6 +793,7 @@ fn rayleigh_ritz(
     need: usize,
     want: usize,
     tol: f64,
+    sigma: f64,
 ) -> Result<RitzCheck, SpectralError> {
     let s = a_blocks.len();
     let m = s * b;
@@ -748,15 +826,19 @@ fn rayleigh_ritz(
     // (relative gaps ≤ 1e-3 in 1/θ = λ + σ) plus one beyond its gap, for
     // the count check. The Ritz values decide it, so that only those
     // vectors are computed; they are taken in order while converged.
-    let lam = |c: usize| 1.0 / theta[m - 1 - c];
-    let available = want.min(m);
+    let lambda = |th: f64| 1.0 / th - sigma;
+    let floor = -1e-6 * sigma.abs();
+    let mut sel: Vec<usize> = (0..m).filter(|&i| theta[i] != 0.0 && lambda(theta[i]) >= floor).collect();
+    sel.sort_by(|&i, &j| lambda(theta[i]).total_cmp(&lambda(theta[j])));
+    let lam = |c: usize| lambda(theta[sel[c]]);
+    let available = want.min(sel.len());
     let mut n_out = need.min(available);
-    while n_out < available && lam(n_out) - lam(n_out - 1) <= 1e-3 * lam(n_out) {
+    while n_out < available && lam(n_out) - lam(n_out - 1) <= 1e-3 * lam(n_out).abs() {
         n_out += 1;
     }
     let target = (n_out + 1).min(available);
     let mut n_conv = 0usize;
-    for idx in (0..m).rev().take(target) {
+    for &idx in sel.iter().take(target) {
         let th = theta[idx];
         let col = inverse.vector(th);
         let last = &col[(s - 1) * b..s * b];
@@ -768,7 +850,7 @@ fn rayleigh_ritz(
             }
             e2 += x * x;
         }
-        if th > 0.0 && e2.sqrt() <= tol * th {
+        if e2.sqrt() <= tol * th.abs() {
             n_conv += 1;
         } else {
             break;
@@ -1123,6 +1205,29 @@ mod tests {
                     }
                     assert_eq!(yi.to_bits(), s.to_bits(), "row {i} of {c} columns");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn the_interior_shift_has_about_three_fifths_of_the_wanted_pairs_below_it() {
+        // A sphere (Weyl's estimate is good) and a flattened ellipsoid
+        // (its low eigenvalues are far from Weyl's): the inertia steers the
+        // shift into the band either way.
+        let round = icosphere(3, 1.0);
+        let mut flat = round.clone();
+        let squashed: Vec<[f64; 3]> = flat.vertices().iter().map(|p| [4.0 * p[0], p[1], 0.2 * p[2]]).collect();
+        flat = TriMesh::new(squashed, flat.faces().to_vec()).unwrap();
+        for (name, mesh) in [("sphere", round), ("ellipsoid", flat)] {
+            let (w, mass) = laplacian_and_mass(&mesh);
+            let area: f64 = mass.iter().sum();
+            for k in [5usize, 30, 100] {
+                let (chol, _, sigma) = interior_shift(&w, &mass, area, k).unwrap();
+                assert!(sigma < 0.0);
+                let kf = k as f64;
+                let count = chol.negative_count() as f64;
+                assert!(count >= 0.5 * kf && count <= 0.7 * kf + 1.0, "{name}, k = {k}: {count} below −σ = {}", -sigma);
+                assert_eq!(count_below(&w, &mass, -sigma).unwrap() as f64, count);
             }
         }
     }

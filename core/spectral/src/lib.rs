@@ -4,8 +4,10 @@
 //! ([`Cholesky`], faer's simplicial `LLᵀ`), the matrix pencil helper
 //! [`mass_plus_stiffness`], and the lowest eigenpairs of the
 //! Laplace–Beltrami operator ([`eigenpairs`], [`eigenpairs_of`]) by a
-//! shift-invert block Lanczos of our own, with a Sylvester-inertia count
-//! ([`count_below`]) so that no eigenvalue of a cluster is silently missed.
+//! shift-invert block Lanczos of our own (its shift inside the wanted
+//! spectrum, an indefinite `LDLᵀ` written as `L̃ S L̃ᵀ`), with a
+//! Sylvester-inertia count ([`count_below`]) so that no eigenvalue of a
+//! cluster is silently missed.
 //! [`Cholesky::factor_two_way`] (the virtual lab's preconditioners) orders
 //! by nested dissection of the matrix graph (`dissection`) and solves the
 //! two halves of its elimination tree on two threads.

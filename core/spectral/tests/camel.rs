@@ -68,3 +68,31 @@ fn camel_deterministic() {
     let b = eigenpairs(&mesh, 20, &EigenOptions::default()).unwrap();
     assert_eq!(a, b);
 }
+
+#[test]
+fn the_interior_shift_and_a_definite_shift_give_the_same_pairs() {
+    // The default shift sits inside the wanted spectrum (an indefinite
+    // factor); a given σ > 0 factors the SPD −W + σM, as scipy's `eigsh`
+    // with sigma does. Same eigenvalues, same (canonical) vectors.
+    let mesh = common::read_obj(&common::scene1(3));
+    let (w, m) = laplacian_and_mass(&mesh);
+    let interior = eigenpairs_of(&w, &m, 60, &EigenOptions::default()).unwrap();
+    let area: f64 = m.iter().sum();
+    let definite = EigenOptions { shift: Some(0.05 * 4.0 * std::f64::consts::PI / area), ..EigenOptions::default() };
+    let spd = eigenpairs_of(&w, &m, 60, &definite).unwrap();
+    let top = interior.values[59];
+    for j in 0..60 {
+        assert!((interior.values[j] - spd.values[j]).abs() <= 1e-12 * top, "λ_{j}: {} vs {}", interior.values[j], spd.values[j]);
+    }
+    // ΦᵀMΨ = I: the same vectors, signs included (eigenvector accuracy is
+    // about ε·λ_max/gap: the closest pairs of the camel set the tolerance).
+    let mut worst = 0.0f64;
+    for i in 0..60 {
+        let mi: Vec<f64> = interior.vector(i).iter().zip(&m).map(|(x, a)| x * a).collect();
+        for j in 0..60 {
+            let g: f64 = mi.iter().zip(spd.vector(j)).map(|(x, y)| x * y).sum();
+            worst = worst.max((g - if i == j { 1.0 } else { 0.0 }).abs());
+        }
+    }
+    assert!(worst < 1e-6, "ΦᵀMΨ − I = {worst:e}");
+}
