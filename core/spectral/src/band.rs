@@ -342,11 +342,17 @@ impl InverseIteration {
             m,
             lu: ShiftedBandLu::new(band, m, b),
             tiny: f64::EPSILON * norm,
-            cluster_gap: 1e-6 * norm,
+            cluster_gap: Self::cluster_gap(norm),
             found: Vec::new(),
             thetas: Vec::new(),
             rng: Lcg(0x1D7E_75E0_0000_0001),
         }
+    }
+
+    /// The distance `10⁻⁶ ‖T‖` within which eigenvalues form a cluster
+    /// (`norm` as in [`InverseIteration::new`]).
+    pub(crate) fn cluster_gap(norm: f64) -> f64 {
+        1e-6 * norm.max(f64::MIN_POSITIVE)
     }
 
     /// The unit eigenvector for the eigenvalue `theta` (as computed by a

@@ -71,6 +71,15 @@
 //!   [`SpectralError::CountMismatch`].
 //! - Small problems (`n ≤ 600`, or a basis that would not fit `n`) are
 //!   solved densely instead, with the same post-processing.
+//! - The tail of a solve uses a second core of rayon's pool when the
+//!   problem is large enough ([`worth_two_threads`]): the wanted vectors
+//!   of the band by inverse iteration in two halves (split between two
+//!   clusters), the Ritz product by halves of the rows, and the count
+//!   check's `LDLᵀ` (its shift placed from the Ritz values) while the final
+//!   Rayleigh quotients and residuals are formed. The Lanczos steps
+//!   themselves stay on one thread (each is a few tenths of a millisecond
+//!   on a camel frame; their re-orthogonalisation by halves of the rows,
+//!   as one classical Gram–Schmidt pass, gained 3 % at most, in the noise).
 //!
 //! # Accuracy and cost
 //! On camel frames of scene 1 (5,000 vertices) the 100 eigenvalues agree
@@ -81,8 +90,10 @@
 //! a shift below the spectrum, 384 vectors and 58–64 ms in the same minutes).
 //!
 //! # Determinism
-//! Everything is sequential and the start block comes from a fixed-seed
-//! generator, so the same input gives the same bits. Eigenvectors are
+//! The start block comes from a fixed-seed generator, and what runs on a
+//! second thread is split the same way, and summed in the same order,
+//! whether or not a second thread takes it, so the same input gives the
+//! same bits on any number of threads. Eigenvectors are
 //! canonicalised: inside a cluster (consecutive eigenvalues within a
 //! relative `10⁻⁸`, plus `10⁻¹²·λ_max found` so that the zero eigenvalues of
 //! several components form one cluster)
@@ -278,40 +289,41 @@ pub fn eigenpairs_of(
     let mut block = opts.block_size.max(1);
     let mut last_err = None;
     for _attempt in 0..3 {
-        let (vecs, n_found) = solve_once(&ctx, &chol, k, block, opts, sigma)?;
-        let mut out = faer::traits::pulp::Arch::new().dispatch(Finish {
-            ctx: &ctx,
-            phi: vecs,
-            cnt: n_found,
-        });
-        if opts.check_count {
-            // First relative gap > 1e-3 at or above λ_{k−1}.
-            let l = &out.values;
-            let scale = l[n_found - 1].abs().max(f64::MIN_POSITIVE);
-            let mut j = k;
-            while j < n_found && l[j] - l[j - 1] <= 1e-3 * l[j].abs().max(1e-6 * scale) {
-                j += 1;
-            }
-            let sigma_c = if j < n_found {
-                0.5 * (l[j - 1] + l[j])
-            } else {
-                l[n_found - 1] + 1e-3 * scale
-            };
-            let expected = l.iter().filter(|&&v| v < sigma_c).count();
+        let (vecs, ritz, n_found) = solve_once(&ctx, &chol, k, block, opts, sigma)?;
+        let finish = || {
+            faer::traits::pulp::Arch::new().dispatch(Finish {
+                ctx: &ctx,
+                phi: vecs,
+                cnt: n_found,
+            })
+        };
+        if !opts.check_count {
+            let mut out = finish();
+            out.truncate(k);
+            return Ok(out);
+        }
+        // The count check's shift from the Ritz values (within the
+        // tolerance of the final ones, far less than the 10⁻³ gap it sits
+        // in), so that its LDLᵀ runs on the second core while the final
+        // Rayleigh quotients are formed.
+        let sigma_c = count_shift(&ritz, k);
+        let (mut out, counted) = join_if(worth_two_threads(n, n_found), finish, || {
             let ac = mass_plus_stiffness(w, mass, -sigma_c, -1.0);
-            let counted = Ldlt::from_pattern(pattern.clone(), &ac)?.inertia().0;
-            if counted != expected {
-                last_err = Some(SpectralError::CountMismatch {
-                    counted,
-                    found: expected,
-                    sigma: sigma_c,
-                });
-                if block >= 32 {
-                    break;
-                }
-                block *= 2;
-                continue;
+            Ldlt::from_pattern(pattern.clone(), &ac).map(|f| f.inertia().0)
+        });
+        let counted = counted?;
+        let expected = out.values.iter().filter(|&&v| v < sigma_c).count();
+        if counted != expected {
+            last_err = Some(SpectralError::CountMismatch {
+                counted,
+                found: expected,
+                sigma: sigma_c,
+            });
+            if block >= 32 {
+                break;
             }
+            block *= 2;
+            continue;
         }
         out.truncate(k);
         return Ok(out);
@@ -321,6 +333,24 @@ pub fn eigenpairs_of(
         k,
         iterations: 0,
     }))
+}
+
+/// The shift of the count check for the ascending eigenvalues `l` of
+/// which the lowest `k` are wanted: the middle of the first relative gap
+/// above 10⁻³ at or above `l[k−1]`, or just above the last of `l` when
+/// there is none.
+fn count_shift(l: &[f64], k: usize) -> f64 {
+    let n_found = l.len();
+    let scale = l[n_found - 1].abs().max(f64::MIN_POSITIVE);
+    let mut j = k;
+    while j < n_found && l[j] - l[j - 1] <= 1e-3 * l[j].abs().max(1e-6 * scale) {
+        j += 1;
+    }
+    if j < n_found {
+        0.5 * (l[j - 1] + l[j])
+    } else {
+        l[n_found - 1] + 1e-3 * scale
+    }
 }
 
 /// The factor of `A = K + σM` for the default shift `σ = −s` inside the
@@ -512,6 +542,45 @@ fn gemm_nn(dst: &mut [f64], a: &[f64], h: &[f64], n: usize, ca: usize, cb: usize
     matmul(d, Accum::Replace, a, h, 1.0, Par::Seq);
 }
 
+/// Whether the last steps of a solve for `cols` pairs of an `n`-vertex mesh
+/// are worth a second thread ([`join_if`]): from about 50 pairs of a camel
+/// frame (5,000 vertices) on. Measured in one process, alternated with a
+/// one-thread tail: 100 pairs 0.88–0.97 of the one-thread time, 50 pairs
+/// 0.94–1.0, 20 pairs 1.03–1.06 (the hand-off costs more than it saves).
+fn worth_two_threads(n: usize, cols: usize) -> bool {
+    n.saturating_mul(cols) >= 250_000
+}
+
+/// `rayon::join(a, b)` when `split`, else `a` then `b` on this thread.
+/// Either way the same operations on the same data, so the same bits.
+fn join_if<RA: Send, RB: Send>(
+    split: bool,
+    a: impl FnOnce() -> RA + Send,
+    b: impl FnOnce() -> RB + Send,
+) -> (RA, RB) {
+    if split {
+        rayon::join(a, b)
+    } else {
+        (a(), b())
+    }
+}
+
+/// [`gemm_nn`] by halves of the rows on two threads (each half is the
+/// same product, so the same bits, as on one).
+fn gemm_nn_halves(dst: &mut [f64], a: &[f64], h: &[f64], n: usize, ca: usize, cb: usize) {
+    let half = n / 2;
+    let a = MatRef::from_column_major_slice(a, n, ca);
+    let h = MatRef::from_column_major_slice(h, ca, cb);
+    let d = MatMut::from_column_major_slice_mut(dst, n, cb);
+    let (a0, a1) = a.split_at_row(half);
+    let (d0, d1) = d.split_at_row_mut(half);
+    join_if(
+        worth_two_threads(n, cb),
+        || matmul(d0, Accum::Replace, a0, h, 1.0, Par::Seq),
+        || matmul(d1, Accum::Replace, a1, h, 1.0, Par::Seq),
+    );
+}
+
 /// Orthogonalises the `b` columns of `u` (`n × b`) against the last two
 /// blocks of the `m` columns of `q`, then (when `full`) against the older
 /// ones (in the first two steps against all), with a second classical
@@ -648,9 +717,9 @@ fn orthonormalise(
     r
 }
 
-/// One block Lanczos run. Returns `(Φ (n × n_found), n_found)`
-/// with the `n_found ≥ k` lowest converged pairs (as vectors in φ-space; the
-/// values are recomputed in [`finish`]).
+/// One block Lanczos run. Returns the `n_found ≥ k` lowest converged Ritz
+/// pairs (the vectors in φ-space; the values are recomputed from them in
+/// [`finish`]).
 fn solve_once(
     ctx: &Context<'_>,
     chol: &Cholesky,
@@ -658,7 +727,7 @@ fn solve_once(
     block: usize,
     opts: &EigenOptions,
     sigma: f64,
-) -> Result<(Vec<f64>, usize), SpectralError> {
+) -> Result<Ritz, SpectralError> {
     let n = ctx.mass.len();
     let want = (k + (k / 5).max(10)).min(n - 1);
     let need = (k + 1).min(n - 1).max(k);
@@ -743,8 +812,8 @@ fn solve_once(
         if steps >= next_check || m_done + b > max_m {
             let (conv, vecs, n_conv) =
                 rayleigh_ritz(&ordered, &q, &a_blocks, &b_blocks, b, n, need, want, opts.tol, sigma)?;
-            if let (true, Some((phi, n_found))) = (conv, vecs) {
-                return Ok((phi, n_found));
+            if let (true, Some(ritz)) = (conv, vecs) {
+                return Ok(ritz);
             }
             if m_done + b > max_m {
                 let converged = n_conv.min(k);
@@ -776,7 +845,11 @@ struct Ordered<'a> {
 }
 
 /// `(converged, Some((Φ, n_conv)) when converged, n_conv)`.
-type RitzCheck = (bool, Option<(Vec<f64>, usize)>, usize);
+type RitzCheck = (bool, Option<Ritz>, usize);
+
+/// Ritz pairs: the vectors `Φ` (`n × count`, mesh order), their values λ
+/// (ascending), and `count`.
+type Ritz = (Vec<f64>, Vec<f64>, usize);
 
 /// Rayleigh–Ritz on the current block tridiagonal matrix. Returns whether
 /// the lowest `need` are converged and, if so, the φ-space Ritz vectors of
@@ -820,7 +893,6 @@ fn rayleigh_ritz(
         SpectralError::Factorization("the tridiagonal QL iteration did not converge".into())
     })?;
     let t_norm = theta.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let mut inverse = InverseIteration::new(&band, m, b, t_norm);
     let blast = &b_blocks[s - 1];
     // The pairs to return: the lowest `need`, extended through any cluster
     // (relative gaps ≤ 1e-3 in 1/θ = λ + σ) plus one beyond its gap, for
@@ -837,46 +909,73 @@ fn rayleigh_ritz(
         n_out += 1;
     }
     let target = (n_out + 1).min(available);
-    let mut n_conv = 0usize;
-    for &idx in sel.iter().take(target) {
-        let th = theta[idx];
-        let col = inverse.vector(th);
-        let last = &col[(s - 1) * b..s * b];
-        let mut e2 = 0.0;
-        for r in 0..b {
-            let mut x = 0.0;
-            for c in 0..b {
-                x += blast[r + c * b] * last[c];
+    // The vectors of `sel[range]` while converged (the residual of a Ritz
+    // pair is `‖B_last s_last‖`): the vectors and how many converged.
+    let converged_vectors = |range: std::ops::Range<usize>| {
+        let mut inverse = InverseIteration::new(&band, m, b, t_norm);
+        let mut n_ok = 0usize;
+        for &idx in &sel[range] {
+            let th = theta[idx];
+            let col = inverse.vector(th);
+            let last = &col[(s - 1) * b..s * b];
+            let mut e2 = 0.0;
+            for r in 0..b {
+                let mut x = 0.0;
+                for c in 0..b {
+                    x += blast[r + c * b] * last[c];
+                }
+                e2 += x * x;
             }
-            e2 += x * x;
+            if e2.sqrt() <= tol * th.abs() {
+                n_ok += 1;
+            } else {
+                break;
+            }
         }
-        if e2.sqrt() <= tol * th.abs() {
-            n_conv += 1;
-        } else {
-            break;
-        }
+        let mut v = inverse.into_vectors();
+        v.truncate(m * n_ok);
+        (v, n_ok)
+    };
+    // The two halves on the two cores, split where no cluster spans the
+    // halves (each half orthogonalises within its own clusters; the result
+    // does not depend on which thread runs which half).
+    let gap = InverseIteration::cluster_gap(t_norm);
+    let mut half = target / 2;
+    while half > 0 && half < target && (theta[sel[half]] - theta[sel[half - 1]]).abs() <= gap {
+        half += 1;
     }
+    let ((mut ssel, n_first), (second, n_second)) =
+        join_if(worth_two_threads(n, target), || converged_vectors(0..half), || converged_vectors(half..target));
+    let n_conv = if n_first < half {
+        n_first
+    } else {
+        ssel.extend_from_slice(&second);
+        half + n_second
+    };
     if n_conv < need {
         return Ok((false, None, n_conv));
     }
     // Ritz vectors Y = Q_m S_sel, φ = M^{-1/2} y, in the mesh's order.
-    let mut ssel = inverse.into_vectors();
-    ssel.truncate(m * n_conv);
     let mut phi = vec![0.0; n * n_conv];
-    gemm_nn(&mut phi, &q[..n * m], &ssel, n, m, n_conv);
-    let mut y = vec![0.0; n];
-    for col in phi.chunks_mut(n) {
-        y.copy_from_slice(col);
-        for ((&v, &s), &r) in y.iter().zip(ordered.inv_sqrt_m).zip(ordered.order) {
-            col[r] = v * s;
+    gemm_nn_halves(&mut phi, &q[..n * m], &ssel, n, m, n_conv);
+    let to_mesh_order = |cols: &mut [f64]| {
+        let mut y = vec![0.0; n];
+        for col in cols.chunks_mut(n) {
+            y.copy_from_slice(col);
+            for ((&v, &s), &r) in y.iter().zip(ordered.inv_sqrt_m).zip(ordered.order) {
+                col[r] = v * s;
+            }
         }
-    }
-    Ok((true, Some((phi, n_conv)), n_conv))
+    };
+    let (phi0, phi1) = phi.split_at_mut(n * (n_conv / 2));
+    join_if(worth_two_threads(n, n_conv), || to_mesh_order(phi0), || to_mesh_order(phi1));
+    let values: Vec<f64> = (0..n_conv).map(lam).collect();
+    Ok((true, Some((phi, values, n_conv)), n_conv))
 }
 
 /// Dense fallback for small problems: the full eigendecomposition of
 /// `M^{-1/2} K M^{-1/2}`; returns the lowest `want + 1` (or all) pairs.
-fn dense_solve(ctx: &Context<'_>, want: usize) -> Result<(Vec<f64>, usize), SpectralError> {
+fn dense_solve(ctx: &Context<'_>, want: usize) -> Result<Ritz, SpectralError> {
     let n = ctx.mass.len();
     let mut a = vec![0.0; n * n];
     for i in 0..n {
@@ -894,15 +993,16 @@ fn dense_solve(ctx: &Context<'_>, want: usize) -> Result<(Vec<f64>, usize), Spec
             a[j + i * n] = s;
         }
     }
-    let (_vals, vecs) = sym_eig(&a, n)?;
+    let (vals, vecs) = sym_eig(&a, n)?;
     let cnt = (want + 1).min(n);
+    let values = vals[..cnt].to_vec();
     let mut phi = vecs[..n * cnt].to_vec();
     for col in phi.chunks_mut(n) {
         for (x, s) in col.iter_mut().zip(&ctx.inv_sqrt_m) {
             *x *= s;
         }
     }
-    Ok((phi, cnt))
+    Ok((phi, values, cnt))
 }
 
 /// [`finish`] under the best SIMD instruction set of the machine (runtime
@@ -1285,7 +1385,7 @@ mod tests {
         let mesh = icosphere(3, 1.0); // n = 642: Lanczos path
         let (w, m) = laplacian_and_mass(&mesh);
         let ctx = Context::new(&w, &m);
-        let (phi, cnt) = dense_solve(&ctx, 20).unwrap();
+        let (phi, _, cnt) = dense_solve(&ctx, 20).unwrap();
         let dense = finish(&ctx, phi, cnt);
         let lanczos = eigenpairs_of(&w, &m, 20, &EigenOptions::default()).unwrap();
         for j in 0..20 {

@@ -70,6 +70,22 @@ fn camel_deterministic() {
 }
 
 #[test]
+fn the_same_pairs_on_one_thread_and_on_two() {
+    // The count check's LDLᵀ, the halves of the band's inverse iteration
+    // and of the Ritz product run on a second thread when there is one:
+    // the result must not depend on it, bit for bit.
+    let mesh = common::read_obj(&common::scene1(0));
+    let (w, m) = laplacian_and_mass(&mesh);
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| eigenpairs_of(&w, &m, 100, &EigenOptions::default()).unwrap())
+    };
+    let one = on(1);
+    assert_eq!(one, on(2));
+    assert_eq!(one.k, 100);
+}
+
+#[test]
 fn the_interior_shift_and_a_definite_shift_give_the_same_pairs() {
     // The default shift sits inside the wanted spectrum (an indefinite
     // factor); a given σ > 0 factors the SPD −W + σM, as scipy's `eigsh`
