@@ -20,7 +20,7 @@
 //!   the unwanted `θ ∈ (0, θ_k]` by a relative gap `(λ_k − λ_{k−1})/(λ_{k−1} − s)`,
 //!   about 2.5 times that of a shift below the spectrum
 //!   (`(λ_k − λ_{k−1})/λ_{k−1}`, with `s ≈ 0.6 λ_{k−1}`):
-//!   on a camel frame 100 pairs converge in 272 Lanczos vectors instead
+//!   on camel frames 100 pairs converge in 272–280 Lanczos vectors instead
 //!   of 376–384. Ritz values with `1/θ − σ < 0` (in the gap of the
 //!   spectrum of `T` between the two ends) are not eigenvalues of the
 //!   semi-definite pencil and are skipped.
@@ -289,7 +289,8 @@ pub fn eigenpairs_of(
     let mut block = opts.block_size.max(1);
     let mut last_err = None;
     for _attempt in 0..3 {
-        let (vecs, ritz, n_found) = solve_once(&ctx, &chol, k, block, opts, sigma)?;
+        let (vecs, ritz) = solve_once(&ctx, &chol, k, block, opts, sigma)?;
+        let n_found = ritz.len();
         let finish = || {
             faer::traits::pulp::Arch::new().dispatch(Finish {
                 ctx: &ctx,
@@ -371,12 +372,14 @@ fn interior_shift(
     let kf = k as f64;
     let target = 0.6 * kf;
     let mut s = 4.0 * std::f64::consts::PI * target.max(0.5) / area;
-    let a = mass_plus_stiffness(w, mass, -s, -1.0);
+    let mut a = mass_plus_stiffness(w, mass, -s, -1.0);
     let pattern = Pattern::new(&a)?;
-    let factor = |s: f64| Cholesky::signed_from_pattern(pattern.clone(), &mass_plus_stiffness(w, mass, -s, -1.0));
     let mut best = None;
-    for _ in 0..4 {
-        let chol = match factor(s) {
+    for attempt in 0..4 {
+        if attempt > 0 {
+            a = mass_plus_stiffness(w, mass, -s, -1.0);
+        }
+        let chol = match Cholesky::signed_from_pattern(pattern.clone(), &a) {
             Ok(c) => c,
             Err(SpectralError::Factorization(_)) if best.is_none() => {
                 s *= 1.0 + f64::powi(2.0, -20);
@@ -844,12 +847,12 @@ struct Ordered<'a> {
     inv_sqrt_m: &'a [f64],
 }
 
-/// `(converged, Some((Φ, n_conv)) when converged, n_conv)`.
+/// `(converged, Some(the pairs) when converged, n_conv)`.
 type RitzCheck = (bool, Option<Ritz>, usize);
 
-/// Ritz pairs: the vectors `Φ` (`n × count`, mesh order), their values λ
-/// (ascending), and `count`.
-type Ritz = (Vec<f64>, Vec<f64>, usize);
+/// Ritz pairs: the vectors `Φ` (`n × count`, mesh order) and their values
+/// λ (ascending, `count` of them).
+type Ritz = (Vec<f64>, Vec<f64>);
 
 /// Rayleigh–Ritz on the current block tridiagonal matrix. Returns whether
 /// the lowest `need` are converged and, if so, the φ-space Ritz vectors of
@@ -944,13 +947,24 @@ fn rayleigh_ritz(
     while half > 0 && half < target && (theta[sel[half]] - theta[sel[half - 1]]).abs() <= gap {
         half += 1;
     }
-    let ((mut ssel, n_first), (second, n_second)) =
-        join_if(worth_two_threads(n, target), || converged_vectors(0..half), || converged_vectors(half..target));
-    let n_conv = if n_first < half {
-        n_first
+    // On one thread the second half is computed only when the first
+    // converged throughout (as the pairs were taken in order while converged).
+    let first = || converged_vectors(0..half);
+    let second = || converged_vectors(half..target);
+    let ((mut ssel, n_first), rest) = if worth_two_threads(n, target) {
+        let (a, b) = rayon::join(first, second);
+        (a, Some(b))
     } else {
-        ssel.extend_from_slice(&second);
-        half + n_second
+        let a = first();
+        let b = (a.1 == half).then(second);
+        (a, b)
+    };
+    let n_conv = match rest {
+        Some((second, n_second)) if n_first == half => {
+            ssel.extend_from_slice(&second);
+            half + n_second
+        }
+        _ => n_first,
     };
     if n_conv < need {
         return Ok((false, None, n_conv));
@@ -970,7 +984,7 @@ fn rayleigh_ritz(
     let (phi0, phi1) = phi.split_at_mut(n * (n_conv / 2));
     join_if(worth_two_threads(n, n_conv), || to_mesh_order(phi0), || to_mesh_order(phi1));
     let values: Vec<f64> = (0..n_conv).map(lam).collect();
-    Ok((true, Some((phi, values, n_conv)), n_conv))
+    Ok((true, Some((phi, values)), n_conv))
 }
 
 /// Dense fallback for small problems: the full eigendecomposition of
@@ -1002,7 +1016,7 @@ fn dense_solve(ctx: &Context<'_>, want: usize) -> Result<Ritz, SpectralError> {
             *x *= s;
         }
     }
-    Ok((phi, values, cnt))
+    Ok((phi, values))
 }
 
 /// [`finish`] under the best SIMD instruction set of the machine (runtime
@@ -1385,7 +1399,8 @@ mod tests {
         let mesh = icosphere(3, 1.0); // n = 642: Lanczos path
         let (w, m) = laplacian_and_mass(&mesh);
         let ctx = Context::new(&w, &m);
-        let (phi, _, cnt) = dense_solve(&ctx, 20).unwrap();
+        let (phi, values) = dense_solve(&ctx, 20).unwrap();
+        let cnt = values.len();
         let dense = finish(&ctx, phi, cnt);
         let lanczos = eigenpairs_of(&w, &m, 20, &EigenOptions::default()).unwrap();
         for j in 0..20 {
