@@ -20,9 +20,11 @@
 //! is `p2p_21`, one vertex of mesh 1 per vertex of mesh 2):
 //! - `deformed`: frame 0 and a smoothly non-rigidly deformed (amplitude 3 %
 //!   of the diagonal), vertex-shuffled copy; truth = the permutation;
-//! - `articulated`: frame 0 with its four legs swung by ±0.8 rad about
-//!   their hips (a gallop-like, nearly isometric large motion that the
-//!   3-D nearest vertex gets wrong), shuffled; truth = the permutation;
+//! - `articulated`: frame 0 with its hind legs swung by +0.8 rad and its
+//!   fore legs by −0.8 rad about the tops of the legs
+//!   (`dynmesh_maps::fixtures::articulated`: a gallop-like large motion,
+//!   rigid except a joint at the top of each leg, that the 3-D nearest
+//!   vertex gets wrong), shuffled; truth = the permutation;
 //! - `mirrored`: frame 0 and its mirror image `x → −x`, faces re-oriented,
 //!   shuffled. `truth=id` is the vertex identity (the intrinsic isometry,
 //!   orientation-REVERSING: every point goes to the other side in space);
@@ -41,6 +43,10 @@
 //!   closest point on frame 0 (triangle + barycentric coordinates);
 //! - `remeshed+deformed`: the same, deformed by the field of `deformed`
 //!   (the truth does not move);
+//! - `remeshed+articulated`: the remeshed copy with its legs swung as in
+//!   `articulated` (another triangulation and a large motion at once, the
+//!   known-truth case nearest to a pair of camel frames; `core/engine/tests/
+//!   fmap_known_truth.rs` checks the recommended configuration on it);
 //! - `camel t→t+1`: consecutive frames, whose true correspondences are not
 //!   in the repository. Two partial truths: the PROXY truth is the 3-D
 //!   nearest vertex of frame t (so the Euclidean baseline scores 0 by
@@ -63,8 +69,8 @@ use dynmesh_landmarks::{
     DescriptorRows, EdgeGraph, LandmarkParams, Pair, PrecomputedLandmarks, append_with_energy,
 };
 use dynmesh_maps::fixtures::{
-    camel, deformed_with_scale, diagonal, mirror_symmetric_surface, permutation, permuted,
-    symmetric_deformation,
+    articulated, camel, deformed_with_scale, diagonal, mirror_symmetric_surface, permutation,
+    permuted, symmetric_deformation,
 };
 use dynmesh_maps::{
     DescriptorParams, DescriptorSpec, EXTRINSIC_DEFAULT_WEIGHT, ExtrinsicTerm, Family, FitProblem,
@@ -73,7 +79,6 @@ use dynmesh_maps::{
 };
 use dynmesh_mesh::TriMesh;
 use dynmesh_spectral::{EigenOptions, Eigenpairs, eigenpairs};
-use rayon::prelude::*;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -92,83 +97,6 @@ fn root() -> PathBuf {
 }
 
 // ---------------------------------------------------------------- fixtures
-
-/// A gallop-like articulated motion of a camel frame (`y` up): the legs
-/// (the connected pieces of the surface below 40 % of the height, the
-/// four largest) swing about the axis `x` through a hip at 55 % of the
-/// height, by `+angle` and `−angle` alternately (sorted along `z`), and the
-/// band between 40 % and 55 % follows the nearest leg with a smooth blend;
-/// the surface bends nearly isometrically except at the hips.
-fn articulated(mesh: &TriMesh, angle: f64) -> TriMesh {
-    let v = mesh.vertices();
-    let n = v.len();
-    let (lo, hi) = v.iter().fold(
-        (f64::INFINITY, f64::NEG_INFINITY),
-        |(a, b), p| (a.min(p[1]), b.max(p[1])),
-    );
-    let h = hi - lo;
-    let (y_hip, y_leg) = (lo + 0.55 * h, lo + 0.40 * h);
-    // Connected pieces of the vertices below y_leg (union-find on edges).
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(p: &mut [usize], mut i: usize) -> usize {
-        while p[i] != i {
-            p[i] = p[p[i]];
-            i = p[i];
-        }
-        i
-    }
-    let low = |i: u32| v[i as usize][1] < y_leg;
-    for f in mesh.faces() {
-        for c in 0..3 {
-            let (a, b) = (f[c], f[(c + 1) % 3]);
-            if low(a) && low(b) {
-                let (ra, rb) = (find(&mut parent, a as usize), find(&mut parent, b as usize));
-                parent[ra.max(rb)] = ra.min(rb);
-            }
-        }
-    }
-    let mut pieces: std::collections::BTreeMap<usize, (usize, f64, f64)> = Default::default();
-    for (i, p) in v.iter().enumerate() {
-        if p[1] < y_leg {
-            let r = find(&mut parent, i);
-            let e = pieces.entry(r).or_insert((0, 0.0, 0.0));
-            e.0 += 1;
-            e.1 += p[0];
-            e.2 += p[2];
-        }
-    }
-    let mut legs: Vec<(usize, [f64; 2])> = pieces
-        .iter()
-        .map(|(&r, &(c, x, z))| (r, [x / c as f64, z / c as f64]))
-        .collect();
-    legs.sort_by_key(|(r, _)| std::cmp::Reverse(pieces[r].0));
-    legs.truncate(4);
-    legs.sort_by(|a, b| a.1[1].total_cmp(&b.1[1]));
-    let leg_of = |p: &[f64; 3]| -> usize {
-        let d = |c: &[f64; 2]| (p[0] - c[0]).powi(2) + (p[2] - c[1]).powi(2);
-        (0..legs.len())
-            .min_by(|&a, &b| d(&legs[a].1).total_cmp(&d(&legs[b].1)))
-            .unwrap_or(0)
-    };
-    let out: Vec<[f64; 3]> = v
-        .iter()
-        .map(|p| {
-            let t = ((y_hip - p[1]) / (y_hip - y_leg)).clamp(0.0, 1.0);
-            let w = t * t * (3.0 - 2.0 * t);
-            if w == 0.0 || legs.is_empty() {
-                return *p;
-            }
-            let l = leg_of(p);
-            let sign = if l % 2 == 0 { 1.0 } else { -1.0 };
-            let th = sign * angle * w;
-            let (c, s) = (th.cos(), th.sin());
-            let hip_z = legs[l].1[1];
-            let (dy, dz) = (p[1] - y_hip, p[2] - hip_z);
-            [p[0], y_hip + c * dy - s * dz, hip_z + s * dy + c * dz]
-        })
-        .collect();
-    mesh.with_vertices(out).unwrap()
-}
 
 /// Mirror image `x → −x`, faces re-oriented (outward normals stay outward).
 fn mirrored(mesh: &TriMesh) -> TriMesh {
@@ -202,80 +130,9 @@ fn nearest_vertex(mesh: &TriMesh, queries: &[[f64; 3]]) -> Vec<u32> {
 
 // ------------------------------------------------------------------ truth
 
-/// The true point of mesh 1 of a vertex of mesh 2.
-#[derive(Clone, Copy)]
-enum Truth {
-    Vertex(u32),
-    /// Triangle of mesh 1 and barycentric coordinates.
-    Point(u32, [f64; 3]),
-    /// No known correspondence: the vertex is left out of the scores.
-    Unknown,
-}
-
-fn read_truth(path: &std::path::Path) -> Vec<Truth> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .map(|l| {
-            let p: Vec<&str> = l.split_whitespace().collect();
-            Truth::Point(
-                p[0].parse().unwrap(),
-                [
-                    p[1].parse().unwrap(),
-                    p[2].parse().unwrap(),
-                    p[3].parse().unwrap(),
-                ],
-            )
-        })
-        .collect()
-}
-
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
-/// Shortest-path distance on the edge graph from `src` to the true point
-/// (the search stops once the truth's corners are settled).
-fn geodesic_error(mesh: &TriMesh, g: &EdgeGraph, src: u32, truth: Truth) -> f64 {
-    let v = mesh.vertices();
-    let targets: Vec<(u32, f64)> = match truth {
-        Truth::Vertex(t) => vec![(t, 0.0)],
-        Truth::Unknown => return f64::NAN,
-        Truth::Point(f, b) => {
-            let tri = mesh.faces()[f as usize];
-            let x = [0, 1, 2].map(|t| {
-                b[0] * v[tri[0] as usize][t] + b[1] * v[tri[1] as usize][t] + b[2] * v[tri[2] as usize][t]
-            });
-            tri.iter().map(|&c| (c, dist(v[c as usize], x))).collect()
-        }
-    };
-    if targets.len() == 1 && targets[0].0 == src {
-        return 0.0;
-    }
-    let corners: Vec<u32> = targets.iter().map(|t| t.0).collect();
-    let d = g.dijkstra(src, Some(&corners));
-    targets
-        .iter()
-        .map(|&(t, off)| d[t as usize] + off)
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// (mean error / √area, share above 0.1 √area), errors on mesh 1.
-fn score(mesh1: &TriMesh, g: &EdgeGraph, p2p: &[u32], truth: &[Truth]) -> (f64, f64) {
-    let sa = dynmesh_mesh::operators::area(mesh1).sqrt();
-    let errs: Vec<f64> = p2p
-        .par_iter()
-        .zip(truth)
-        .filter(|(_, t)| !matches!(t, Truth::Unknown))
-        .map(|(&p, &t)| geodesic_error(mesh1, g, p, t) / sa)
-        .collect();
-    let n = errs.len() as f64;
-    (
-        errs.iter().sum::<f64>() / n,
-        errs.iter().filter(|&&e| e > 0.1).count() as f64 / n,
-    )
-}
+#[path = "../tests/support/truth.rs"]
+mod truth;
+use truth::{Truth, read_truth, score};
 
 /// Truth-free check of a left/right flip about the plane `x = 0` (the
 /// camel's plane of symmetry): the share of the vertices of mesh 2 well off
@@ -544,11 +401,12 @@ fn main() {
     let perm_b = permutation(n0, 7);
     let mir = mirrored(&m0);
     let sigma = nearest_vertex(&m0, mir.vertices());
+    let mir_index = meshes.len();
     meshes.push(permuted(&mir, &perm_b));
     cases.push(Case {
         name: "mirrored".into(),
         a: 0,
-        b: 2,
+        b: mir_index,
         truths: vec![
             ("id", perm_b.iter().map(|&i| Truth::Vertex(i as u32)).collect()),
             (
@@ -596,6 +454,16 @@ fn main() {
     meshes.push(deformed_with_scale(&rm, 0.03, l0));
     cases.push(Case {
         name: "remeshed+deformed".into(),
+        a: 0,
+        b: meshes.len() - 1,
+        truths: vec![("closest point", truth_c.clone())],
+    });
+    // The known-truth case nearest to a pair of camel frames: another
+    // triangulation AND a large motion (the legs of the remeshed copy swung
+    // as in `articulated`; the truth moves with the surface).
+    meshes.push(articulated(&rm, 0.8));
+    cases.push(Case {
+        name: "remeshed+articulated".into(),
         a: 0,
         b: meshes.len() - 1,
         truths: vec![("closest point", truth_c)],

@@ -1,7 +1,7 @@
 //! Fixtures with known correspondences, shared by the unit tests and the
 //! accuracy bench (`core/engine/benches/fmap_accuracy.rs`; feature
 //! `fixtures`): camel frames, smooth deformations, permutations, an exactly
-//! mirror-symmetric surface. They panic on failure (test code).
+//! mirror-symmetric surface, a gallop-like articulation. They panic on failure (test code).
 #![allow(clippy::unwrap_used, dead_code)]
 
 use dynmesh_mesh::TriMesh;
@@ -158,4 +158,214 @@ pub fn mirror_symmetric_surface(subdivisions: u32) -> (TriMesh, Vec<usize>) {
         })
         .collect();
     (mesh, sigma)
+}
+
+/// A gallop-like articulated motion of a camel frame (`y` up). The legs
+/// are the four largest connected pieces of the surface below 40 % of the
+/// height, paired along `z` (hind pair, fore pair); each pair turns
+/// rigidly about an axis `x` at the top of its legs (40 % of the height,
+/// the pair's mean `z`), the hind pair by `+angle`, the fore pair by
+/// `−angle`. Above, a vertex follows the pair nearest along the surface
+/// (shortest paths on the edges below 55 % of the height) with a weight
+/// that is 1 at the legs and falls smoothly to 0 at 55 % of the height,
+/// at 0.2 of the height from the legs and where the vertex is as far from
+/// the other pair as from its own. The surface stays continuous: rigid on
+/// the legs and on the body, bent and stretched in a joint at the top of
+/// each leg (on camel frame 0 at `angle` 0.8, about 9 % of the edges
+/// change length by more than 10 %, none by more than a factor 5).
+pub fn articulated(mesh: &TriMesh, angle: f64) -> TriMesh {
+    let v = mesh.vertices();
+    let n = v.len();
+    let (lo, hi) = v
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p[1]), b.max(p[1]))
+        });
+    let h = hi - lo;
+    let (y_hip, y_leg) = (lo + 0.55 * h, lo + 0.40 * h);
+    // Connected pieces of the vertices below y_leg (union-find on edges).
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let edges: Vec<(usize, usize)> = mesh
+        .faces()
+        .iter()
+        .flat_map(|f| (0..3).map(move |c| (f[c] as usize, f[(c + 1) % 3] as usize)))
+        .collect();
+    for &(a, b) in &edges {
+        if v[a][1] < y_leg && v[b][1] < y_leg {
+            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            parent[ra.max(rb)] = ra.min(rb);
+        }
+    }
+    let mut pieces: std::collections::BTreeMap<usize, (usize, f64)> = Default::default();
+    for (i, p) in v.iter().enumerate() {
+        if p[1] < y_leg {
+            let r = find(&mut parent, i);
+            let e = pieces.entry(r).or_insert((0, 0.0));
+            e.0 += 1;
+            e.1 += p[2];
+        }
+    }
+    // The four largest pieces, sorted along z, in pairs: (roots, hip z).
+    let mut pieces_z: Vec<(usize, f64)> = pieces
+        .iter()
+        .map(|(&r, &(c, z))| (r, z / c as f64))
+        .collect();
+    pieces_z.sort_by_key(|(r, _)| std::cmp::Reverse(pieces[r].0));
+    pieces_z.truncate(4);
+    pieces_z.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let legs: Vec<(Vec<usize>, f64)> = pieces_z
+        .chunks(2)
+        .map(|pair| {
+            let count: usize = pair.iter().map(|(r, _)| pieces[r].0).sum();
+            let z: f64 = pair.iter().map(|(r, _)| pieces[r].1).sum();
+            (pair.iter().map(|(r, _)| *r).collect(), z / count as f64)
+        })
+        .collect();
+    // Distance along the edges below the hips from each leg.
+    let mut adj: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+    for &(a, b) in &edges {
+        if v[a][1] < y_hip && v[b][1] < y_hip {
+            let d = (0..3)
+                .map(|t| (v[a][t] - v[b][t]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            adj[a].push((b, d));
+            adj[b].push((a, d));
+        }
+    }
+    let dist: Vec<Vec<f64>> = legs
+        .iter()
+        .map(|(roots, _)| {
+            let mut d = vec![f64::INFINITY; n];
+            let mut heap = std::collections::BinaryHeap::new();
+            for i in 0..n {
+                if v[i][1] < y_leg && roots.contains(&find(&mut parent, i)) {
+                    d[i] = 0.0;
+                    heap.push((std::cmp::Reverse(Dist(0.0)), i));
+                }
+            }
+            while let Some((std::cmp::Reverse(Dist(di)), i)) = heap.pop() {
+                if di > d[i] {
+                    continue;
+                }
+                for &(j, l) in &adj[i] {
+                    if di + l < d[j] {
+                        d[j] = di + l;
+                        heap.push((std::cmp::Reverse(Dist(d[j])), j));
+                    }
+                }
+            }
+            d
+        })
+        .collect();
+    let smooth = |t: f64| {
+        let t = t.clamp(0.0, 1.0);
+        t * t * (3.0 - 2.0 * t)
+    };
+    let out: Vec<[f64; 3]> = (0..n)
+        .map(|i| {
+            let p = v[i];
+            let wy = smooth((y_hip - p[1]) / (y_hip - y_leg));
+            // The nearest pair and the distance to the other one.
+            let mut order: Vec<usize> = (0..legs.len()).collect();
+            order.sort_by(|&a, &b| dist[a][i].total_cmp(&dist[b][i]));
+            let Some(&l) = order.first() else { return p };
+            let own = dist[l][i];
+            if wy == 0.0 || !own.is_finite() {
+                return p;
+            }
+            let other = order.get(1).map_or(f64::INFINITY, |&m| dist[m][i]);
+            let r = if other.is_finite() {
+                own / (own + other)
+            } else {
+                0.0
+            };
+            let w = wy * smooth(1.0 - 2.0 * r) * smooth(1.0 - own / (0.2 * h));
+            let sign = if l % 2 == 0 { 1.0 } else { -1.0 };
+            let th = sign * angle * w;
+            let (c, s) = (th.cos(), th.sin());
+            let hip_z = legs[l].1;
+            let (dy, dz) = (p[1] - y_leg, p[2] - hip_z);
+            [p[0], y_leg + c * dy - s * dz, hip_z + s * dy + c * dz]
+        })
+        .collect();
+    mesh.with_vertices(out).unwrap()
+}
+
+/// A distance ordered by `total_cmp` (for the shortest-path heap).
+#[derive(PartialEq, Clone, Copy)]
+struct Dist(f64);
+impl Eq for Dist {}
+impl PartialOrd for Dist {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Dist {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn distance(p: [f64; 3], q: [f64; 3]) -> f64 {
+        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+    }
+
+    #[test]
+    fn the_articulation_swings_the_legs_and_keeps_the_rest_rigid_and_whole() {
+        let m = camel(0);
+        let a = articulated(&m, 0.8);
+        let (v, w) = (m.vertices(), a.vertices());
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p[1]), b.max(p[1]))
+            });
+        let h = hi - lo;
+        // Above 55 % of the height nothing moves; the hooves (lowest 5 %)
+        // move by more than a quarter of the height.
+        for i in 0..v.len() {
+            let moved = distance(v[i], w[i]);
+            if v[i][1] > lo + 0.55 * h {
+                assert_eq!(moved, 0.0, "vertex {i} above the hips moved");
+            }
+            if v[i][1] < lo + 0.05 * h {
+                assert!(moved > 0.25 * h, "hoof vertex {i} moved by {moved}");
+            }
+        }
+        // Edges with both ends on a leg (below 40 %) or on the body (above
+        // 55 %) keep their lengths; the joints stretch, but no edge tears.
+        let (mut changed, mut edges, mut worst) = (0, 0, 1.0f64);
+        for f in m.faces() {
+            for c in 0..3 {
+                let (i, j) = (f[c] as usize, f[(c + 1) % 3] as usize);
+                let (l0, l1) = (distance(v[i], v[j]), distance(w[i], w[j]));
+                let leg = |y: f64| y < lo + 0.40 * h;
+                let body = |y: f64| y > lo + 0.55 * h;
+                if (leg(v[i][1]) && leg(v[j][1])) || (body(v[i][1]) && body(v[j][1])) {
+                    assert!((l1 - l0).abs() <= 1e-9 * l0, "edge {i}-{j}: {l0} → {l1}");
+                }
+                let ratio = (l1 / l0).max(l0 / l1);
+                worst = worst.max(ratio);
+                changed += usize::from(ratio > 1.1);
+                edges += 1;
+            }
+        }
+        let share = changed as f64 / edges as f64;
+        assert!(
+            share < 0.1 && worst < 5.0,
+            "{share} of the edges changed by 10 %, worst {worst}"
+        );
+    }
 }
