@@ -2,7 +2,9 @@
 //!
 //! `CARGO_TARGET_DIR=/work/target-acc cargo bench -p dynmesh-engine --bench fmap_accuracy`
 //! (optional arguments: substrings; only the cases / configurations whose
-//! name contains one of them run, e.g. `-- deformed recommended`).
+//! name contains one of them run, e.g. `-- deformed recommended`;
+//! `--swing=RAD` sets the leg swing of the articulated cases, 0.8 by
+//! default).
 //!
 //! The pair pipeline is the engine stage's (`src/fmap_stage.rs`), step by
 //! step, with the library crates: eigenpairs (`k_eigenvalues` 100), the
@@ -370,6 +372,9 @@ fn main() {
         .filter(|a| !a.starts_with("--"))
         .collect();
     let wanted = |s: &str| filters.is_empty() || filters.iter().any(|f| s.contains(f.as_str()));
+    let swing: f64 = std::env::args()
+        .find_map(|a| a.strip_prefix("--swing=").map(|v| v.parse().expect("--swing=RAD")))
+        .unwrap_or(0.8);
     let t0 = Instant::now();
     let m0 = camel(0);
     let n0 = m0.n_vertices();
@@ -390,7 +395,7 @@ fn main() {
     // (a') articulated (legs swung like a gallop) + shuffled.
     let perm_a = permutation(n0, 5);
     let art_index = meshes.len();
-    meshes.push(permuted(&articulated(&m0, 0.8), &perm_a));
+    meshes.push(permuted(&articulated(&m0, swing), &perm_a));
     cases.push(Case {
         name: "articulated".into(),
         a: 0,
@@ -461,7 +466,7 @@ fn main() {
     // The known-truth case nearest to a pair of camel frames: another
     // triangulation AND a large motion (the legs of the remeshed copy swung
     // as in `articulated`; the truth moves with the surface).
-    meshes.push(articulated(&rm, 0.8));
+    meshes.push(articulated(&rm, swing));
     cases.push(Case {
         name: "remeshed+articulated".into(),
         a: 0,
