@@ -24,7 +24,7 @@
 //!   of the diagonal), vertex-shuffled copy; truth = the permutation;
 //! - `articulated`: frame 0 with its hind legs swung by +0.8 rad and its
 //!   fore legs by −0.8 rad about the tops of the legs
-//!   (`dynmesh_maps::fixtures::articulated`: a gallop-like large motion,
+//!   (`tests/support/articulate.rs`: a gallop-like large motion,
 //!   rigid except a joint at the top of each leg, that the 3-D nearest
 //!   vertex gets wrong), shuffled; truth = the permutation;
 //! - `mirrored`: frame 0 and its mirror image `x → −x`, faces re-oriented,
@@ -71,13 +71,13 @@ use dynmesh_landmarks::{
     DescriptorRows, EdgeGraph, LandmarkParams, Pair, PrecomputedLandmarks, append_with_energy,
 };
 use dynmesh_maps::fixtures::{
-    articulated, camel, deformed_with_scale, diagonal, mirror_symmetric_surface, permutation,
-    permuted, symmetric_deformation,
+    camel, deformed_with_scale, diagonal, mirror_symmetric_surface, permutation, permuted,
+    symmetric_deformation,
 };
 use dynmesh_maps::{
     DescriptorParams, DescriptorSpec, EXTRINSIC_DEFAULT_WEIGHT, ExtrinsicTerm, Family, FitProblem,
     FitWeights, MapSide, Orientation, Refine, RefineOptions, compute_descriptors,
-    nearest_neighbors, refine, refine_extrinsic, required_eigenpairs, spectral_filters,
+    refine, refine_extrinsic, required_eigenpairs, spectral_filters,
 };
 use dynmesh_mesh::TriMesh;
 use dynmesh_spectral::{EigenOptions, Eigenpairs, eigenpairs};
@@ -107,34 +107,14 @@ fn mirrored(mesh: &TriMesh) -> TriMesh {
     TriMesh::new(v, f).unwrap()
 }
 
-fn xyz_columns(mesh: &TriMesh) -> Vec<f64> {
-    let n = mesh.n_vertices();
-    let mut out = vec![0.0; 3 * n];
-    for (i, p) in mesh.vertices().iter().enumerate() {
-        for t in 0..3 {
-            out[i + n * t] = p[t];
-        }
-    }
-    out
-}
-
-/// For every query point, the nearest vertex of `mesh` (exact).
-fn nearest_vertex(mesh: &TriMesh, queries: &[[f64; 3]]) -> Vec<u32> {
-    let nq = queries.len();
-    let mut q = vec![0.0; 3 * nq];
-    for (j, p) in queries.iter().enumerate() {
-        for t in 0..3 {
-            q[j + nq * t] = p[t];
-        }
-    }
-    nearest_neighbors(&xyz_columns(mesh), mesh.n_vertices(), &q, nq, 3).unwrap()
-}
-
 // ------------------------------------------------------------------ truth
 
+#[path = "../tests/support/articulate.rs"]
+mod articulate;
 #[path = "../tests/support/truth.rs"]
 mod truth;
-use truth::{Truth, read_truth, score};
+use articulate::articulated;
+use truth::{Truth, nearest_vertex, read_truth, score};
 
 /// Truth-free check of a left/right flip about the plane `x = 0` (the
 /// camel's plane of symmetry): the share of the vertices of mesh 2 well off

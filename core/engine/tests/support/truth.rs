@@ -2,11 +2,13 @@
 //! the accuracy bench (`benches/fmap_accuracy.rs`) and the tests. Errors
 //! are shortest paths on the edge graph of the source mesh (mesh 1) divided
 //! by √area(mesh 1); for a truth inside a triangle, the minimum over its
-//! corners `c` of `d(pred, c) + |c − x|`. Test code: it panics on bad input.
+//! corners `c` of `d(pred, c) + |c − x|`. Also the 3-D nearest vertex, the
+//! baseline map and a proxy truth. Test code: it panics on bad input.
 #![allow(dead_code, clippy::unwrap_used)]
 
 use dynmesh_landmarks::EdgeGraph;
 use dynmesh_mesh::TriMesh;
+use dynmesh_mesh::vec3::{norm, sub};
 use rayon::prelude::*;
 
 /// The true point of mesh 1 of a vertex of mesh 2.
@@ -39,9 +41,23 @@ pub fn read_truth(path: &std::path::Path) -> Vec<Truth> {
         .collect()
 }
 
-/// Euclidean distance.
-pub fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+/// Points as three columns (`x` of every point, then `y`, then `z`).
+fn columns(points: &[[f64; 3]]) -> Vec<f64> {
+    let n = points.len();
+    let mut out = vec![0.0; 3 * n];
+    for (i, p) in points.iter().enumerate() {
+        for t in 0..3 {
+            out[i + n * t] = p[t];
+        }
+    }
+    out
+}
+
+/// For every query point, the nearest vertex of `mesh` (exact,
+/// [`dynmesh_maps::nearest_neighbors`]).
+pub fn nearest_vertex(mesh: &TriMesh, queries: &[[f64; 3]]) -> Vec<u32> {
+    let (xyz, q) = (columns(mesh.vertices()), columns(queries));
+    dynmesh_maps::nearest_neighbors(&xyz, mesh.n_vertices(), &q, queries.len(), 3).unwrap()
 }
 
 /// Shortest-path distance on the edge graph from `src` to the true point
@@ -58,7 +74,9 @@ pub fn geodesic_error(mesh: &TriMesh, g: &EdgeGraph, src: u32, truth: Truth) -> 
                     + b[1] * v[tri[1] as usize][t]
                     + b[2] * v[tri[2] as usize][t]
             });
-            tri.iter().map(|&c| (c, dist(v[c as usize], x))).collect()
+            tri.iter()
+                .map(|&c| (c, norm(sub(v[c as usize], x))))
+                .collect()
         }
     };
     if targets.len() == 1 && targets[0].0 == src {
